@@ -1,0 +1,83 @@
+"""``flexcreep run | modes | validate | explain`` — the command line.
+
+Without a scene file the built-in paper arm is used. ``--set KEY=VALUE`` (repeatable)
+overrides a scene field, e.g. ``--set simulation.dt=1e-4 --set bodies.0.modes.count=8``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from flexcreep.scene import schema
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="flexcreep", description=__doc__.splitlines()[0])
+    sub = p.add_subparsers(dest="command", required=True)
+
+    def scene_args(sp):
+        sp.add_argument("scene", nargs="?", help="scene TOML (default: the paper's arm)")
+        sp.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                        help="override a scene field (repeatable)")
+
+    run = sub.add_parser("run", help="run a scene and write outputs")
+    scene_args(run)
+    run.add_argument("--out", default=None, help="output folder (default: out/<scene name>)")
+    run.add_argument("--quiet", action="store_true", help="no progress lines")
+    modes = sub.add_parser("modes", help="natural frequencies of each body's clamped modes")
+    scene_args(modes)
+    modes.add_argument("--json", action="store_true", help="print JSON")
+    scene_args(sub.add_parser("validate", help="check a scene without running it"))
+    scene_args(sub.add_parser("explain", help="show the terms and defaults a scene resolves to"))
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    from mpi4py import MPI
+
+    comm = MPI.COMM_WORLD
+    say = print if comm.rank == 0 else (lambda *a, **k: None)
+    try:
+        scene = schema.load(args.scene, args.set)
+    except schema.SceneError as err:
+        say(f"flexcreep: invalid scene: {err}", file=sys.stderr)
+        return 2
+    from flexcreep.scene.builder import build
+
+    plan = build(scene)
+    if args.command == "validate":
+        say(f"{args.scene or 'default scene'}: valid ({scene['name']})")
+        return 0
+    if args.command == "explain":
+        say(json.dumps({"scene": scene, "active_terms": plan.active_terms}, indent=2, default=str))
+        return 0
+    from flexcreep.coupling import run as runner
+
+    if args.command == "modes":
+        freqs = runner.frequencies(plan, comm)
+        if args.json:
+            say(json.dumps({name: {"count": len(f), "frequencies_hz": f} for name, f in freqs.items()}))
+        else:
+            for name, f in freqs.items():
+                say(f"{name}: {len(f)} modes")
+                for i, value in enumerate(f, 1):
+                    say(f"  {i:3d}  {value:12.4f} Hz")
+        return 0
+    out = Path(args.out) if args.out else Path("out") / scene["name"]
+    try:
+        summary = runner.run(plan, out, comm, progress=not args.quiet)
+    except runner.RunFailed as err:
+        say(f"flexcreep: run failed: {err}", file=sys.stderr)
+        return 1
+    wall = summary["wall_seconds"]
+    say(f"{scene['name']}: {summary['steps']} steps to t = {summary['t_final']:.4g} s in "
+        f"{wall['total']:.2f} s ({summary['microseconds_per_step']:.0f} µs/step); outputs in {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,197 @@
+"""Run a scene's plan: build the bodies (fem), reduce them, integrate (multibody), write.
+
+Every rank holds the same reduced arrays (the fem layer sums them over the
+communicator), so the time loop runs identically on each rank; rank 0 writes the
+history files and all ranks write the XDMF collectively.
+"""
+
+from __future__ import annotations
+
+import json
+import resource
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from mpi4py import MPI
+
+from flexcreep.fem.body import BodyModel, FlexibleBody
+from flexcreep.fem.mesh import LinkGeometry, MeshSpec, link_mesh, msh_path
+from flexcreep.io.probes import ProbeSeries
+from flexcreep.io.xdmf import BodyXDMF
+from flexcreep.multibody.integrators import GeneralizedAlpha, State
+from flexcreep.multibody.motion import PrescribedAngle
+from flexcreep.multibody.system import SwingingLink
+
+
+@dataclass
+class BodyPlan:
+    name: str
+    geometry: LinkGeometry
+    mesh: MeshSpec
+    model: BodyModel
+    n_modes: int
+    motion: PrescribedAngle
+
+
+@dataclass
+class RunPlan:
+    """Everything a run needs, decided by the scene builder."""
+
+    name: str
+    bodies: list[BodyPlan]
+    gravity: np.ndarray  # (3,) inertial [m/s^2]
+    t_end: float
+    dt: float
+    rho_inf: float
+    initial: str  # "rest" or "static_gravity"
+    newton_rtol: float = 1e-10
+    output_every: int = 10
+    xdmf: bool = True
+    plots: bool = True
+    active_terms: dict[str, str] = field(default_factory=dict)  # term -> why it is active
+
+
+class RunFailed(RuntimeError):
+    """The time loop stopped; outputs up to the last good step were written."""
+
+
+@dataclass
+class Timer:
+    seconds: dict[str, float] = field(default_factory=dict)
+
+    def phase(self, name: str):
+        timer = self
+
+        class _Phase:
+            def __enter__(self):
+                self.t0 = time.perf_counter()
+
+            def __exit__(self, *exc):
+                timer.seconds[name] = timer.seconds.get(name, 0.0) + time.perf_counter() - self.t0
+
+        return _Phase()
+
+
+def build_body(plan: BodyPlan, comm: MPI.Comm, timer: Timer) -> FlexibleBody:
+    """Mesh the link, set up its operators and compute its modes."""
+    with timer.phase("mesh"):
+        mesh = link_mesh(plan.geometry, plan.mesh, comm)
+    with timer.phase("assembly"):
+        body = FlexibleBody(mesh, plan.model, plan.name)
+    with timer.phase("eigenproblem"):
+        body.compute_modes(plan.n_modes)
+    return body
+
+
+def probe_columns(dim: int) -> list[str]:
+    tip = [f"tip_u{c}" for c in "xyz"[:dim]]
+    return tip + ["joint_torque", "joint_Fx", "joint_Fy", "energy_kinetic", "energy_strain",
+                  "energy_gravity", "energy_total", "joint_work"]
+
+
+def run(plan: RunPlan, out: Path, comm: MPI.Comm = MPI.COMM_WORLD, progress: bool = True) -> dict:
+    """Run the plan, write ``out``/summary.json, probes.csv, XDMF and plots; return the summary."""
+    out = Path(out)
+    if comm.rank == 0:
+        out.mkdir(parents=True, exist_ok=True)
+    comm.barrier()
+    timer = Timer()
+    t_start = time.perf_counter()
+    (bplan,) = plan.bodies
+    body = build_body(bplan, comm, timer)
+    with timer.phase("assembly"):
+        reduced = body.reduce(bplan.n_modes)
+    system = SwingingLink(reduced, bplan.motion, plan.gravity)
+    integrator = GeneralizedAlpha(plan.rho_inf, plan.dt, rtol=plan.newton_rtol)
+    n = reduced.n_modes
+    q0 = system.static_gravity_deflection(0.0) if plan.initial == "static_gravity" else np.zeros(n)
+    state = integrator.initial_state(system, 0.0, q0, np.zeros(n))
+    tip = reduced.probes["tip"][: body.dim]
+    series = ProbeSeries(probe_columns(body.dim))
+    n_steps = int(round(plan.t_end / plan.dt))
+    work = 0.0
+    power_prev = None
+    error = None
+
+    def record(s: State):
+        nonlocal work, power_prev
+        d = system.diagnostics(s.t, s.q, s.v, s.qdd)
+        power = d.joint_torque * bplan.motion.rate(s.t)
+        if power_prev is not None:
+            work += 0.5 * (power + power_prev) * plan.dt
+        power_prev = power
+        series.record(s.t, [*(tip @ s.q), d.joint_torque, d.joint_force[0], d.joint_force[1],
+                            d.kinetic, d.strain, d.gravity, d.energy, work])
+
+    writer = BodyXDMF(body, out / f"{bplan.name}.xdmf") if plan.xdmf else None
+    steps_done = 0
+    try:
+        record(state)
+        if writer:
+            writer.write(state.t, state.q, system.frame(state.t).rotation)
+        report_every = max(1, n_steps // 10)
+        with timer.phase("time stepping"):
+            for i in range(1, n_steps + 1):
+                state = integrator.step(system, state)
+                steps_done = i
+                record(state)
+                if writer and i % plan.output_every == 0:
+                    with timer.phase("output"):
+                        writer.write(state.t, state.q, system.frame(state.t).rotation)
+                if progress and comm.rank == 0 and i % report_every == 0:
+                    print(f"[flexcreep] {plan.name}: t = {state.t:.4g} s ({100 * i // n_steps}%)",
+                          file=sys.stderr, flush=True)
+    except (RuntimeError, FloatingPointError, np.linalg.LinAlgError) as err:
+        error = f"{type(err).__name__}: {err}"
+    finally:
+        if writer:
+            writer.close()
+    loop_seconds = timer.seconds.get("time stepping", 0.0) - timer.seconds.get("output", 0.0)
+    summary = {
+        "scene": plan.name,
+        "status": "ok" if error is None else "failed",
+        "error": error,
+        "t_final": state.t,
+        "steps": steps_done,
+        "dt": plan.dt,
+        "rho_inf": plan.rho_inf,
+        "initial": plan.initial,
+        "mpi_ranks": comm.size,
+        "active_terms": plan.active_terms,
+        "wall_seconds": {**timer.seconds, "total": time.perf_counter() - t_start},
+        "microseconds_per_step": 1e6 * loop_seconds / max(steps_done, 1),
+        "peak_memory_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+        "bodies": {
+            bplan.name: {
+                "modes": n,
+                "frequencies_hz": reduced.frequencies_hz.tolist(),
+                "mass_kg": reduced.mass,
+                "mesh": str(msh_path(bplan.geometry, bplan.mesh)),
+                "dofs": body.V.dofmap.index_map.size_global * body.V.dofmap.index_map_bs,
+            }
+        },
+        "probes": series.extremes(),
+    }
+    if comm.rank == 0:
+        series.write_csv(out / "probes.csv")
+        (out / "summary.json").write_text(json.dumps(summary, indent=2))
+        if plan.plots:
+            from flexcreep.io.plots import plot_probes
+
+            plot_probes(series, out / "probes.png", f"{plan.name}: {n} modes, dt = {plan.dt:g} s")
+    if error is not None:
+        raise RunFailed(f"{plan.name}: {error}; outputs up to t = {state.t:g} s are in {out}")
+    return summary
+
+
+def frequencies(plan: RunPlan, comm: MPI.Comm = MPI.COMM_WORLD) -> dict[str, list[float]]:
+    """Clamped-interface natural frequencies [Hz] of each body."""
+    timer = Timer()
+    result = {}
+    for bplan in plan.bodies:
+        body = build_body(bplan, comm, timer)
+        result[bplan.name] = (body.omegas / (2 * np.pi)).tolist()
+    return result

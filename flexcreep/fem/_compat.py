@@ -1,0 +1,64 @@
+"""Every dolfinx call whose API differs between 0.5 (Debian 12) and 0.9 (Debian 13).
+
+Nothing else in flexcreep checks versions. Features are detected, not version numbers.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import dolfinx
+import dolfinx.fem
+import dolfinx.fem.petsc
+from dolfinx.io import gmshio
+from mpi4py import MPI
+
+DOLFINX_VERSION = dolfinx.__version__
+
+
+def read_msh(path: Path, comm: MPI.Comm, gdim: int):
+    """Read a ``.msh`` with physical groups into (mesh, cell_tags, facet_tags) on ``comm``.
+
+    ``gmshio.read_from_msh`` is broken in 0.5.2, so rank 0 merges the file into a
+    gmsh model and every version goes through ``model_to_mesh``.
+    """
+    import gmsh
+
+    if comm.rank == 0:
+        gmsh.initialize()
+        gmsh.option.setNumber("General.Terminal", 0)
+        gmsh.open(str(path))
+    try:
+        result = gmshio.model_to_mesh(gmsh.model, comm, 0, gdim=gdim)
+    finally:
+        if comm.rank == 0:
+            gmsh.finalize()
+    if hasattr(result, "mesh"):  # newer dolfinx returns a MeshData record
+        return result.mesh, result.cell_tags, result.facet_tags
+    return result[0], result[1], result[2]
+
+
+def vector_space(mesh, degree: int):
+    """Continuous Lagrange vector space of the mesh's geometric dimension."""
+    gdim = mesh.geometry.dim
+    if hasattr(dolfinx.fem, "functionspace"):
+        return dolfinx.fem.functionspace(mesh, ("Lagrange", degree, (gdim,)))
+    return dolfinx.fem.VectorFunctionSpace(mesh, ("Lagrange", degree))
+
+
+def petsc_vec(u):
+    """The PETSc vector that backs a dolfinx Function."""
+    return u.x.petsc_vec if hasattr(u.x, "petsc_vec") else u.vector
+
+
+def assemble_matrix(form, bcs, diagonal: float = 1.0):
+    """Assembled, finalised PETSc matrix with ``diagonal`` on constrained rows."""
+    A = dolfinx.fem.petsc.assemble_matrix(dolfinx.fem.form(form), bcs=bcs, diagonal=diagonal)
+    A.assemble()
+    return A
+
+
+def facet_integral_entities(mesh) -> None:
+    """Make facet-to-cell connectivity available (needed to locate boundary dofs)."""
+    tdim = mesh.topology.dim
+    mesh.topology.create_connectivity(tdim - 1, tdim)

@@ -1,0 +1,222 @@
+"""A flexible link as a finite-element body: UFL operators, SLEPc modes, invariants.
+
+The body frame has its origin at the joint face (x = 0), which is clamped for the
+modes (clamped-interface modes: the floating frame is attached at the joint).
+``FlexibleBody.reduce(n)`` returns the plain-array :class:`ReducedBody` that the
+multibody layer integrates; the body keeps its mode shapes as dolfinx Functions so
+that outputs can rebuild the displacement field u = Φ η on the mesh.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import ufl
+from dolfinx import fem
+from mpi4py import MPI
+from petsc4py import PETSc
+from slepc4py import SLEPc
+
+from flexcreep.fem import _compat
+from flexcreep.fem.mesh import JOINT_TAG, TIP_TAG, LinkGeometry, LinkMesh
+from flexcreep.materials.elastic import IsotropicElastic
+from flexcreep.multibody.reduced_body import ReducedBody
+
+
+@dataclass(frozen=True)
+class BodyModel:
+    """What the fem layer needs to know about a body besides its mesh."""
+
+    geometry: LinkGeometry
+    material: IsotropicElastic
+    degree: int = 2  # Lagrange degree of the displacement space
+    stress_state: str = "plane_stress"  # 2-D only: "plane_stress" or "plane_strain"
+    tip_mass: float = 0.0  # [kg], smeared uniformly over the tip face
+
+
+class FlexibleBody:
+    def __init__(self, link: LinkMesh, model: BodyModel, name: str = "body"):
+        self.name = name
+        self.model = model
+        self.mesh = link.mesh
+        self.comm = self.mesh.comm
+        self.dim = self.mesh.geometry.dim
+        self.V = _compat.vector_space(self.mesh, model.degree)
+        _compat.facet_integral_entities(self.mesh)
+        facets = link.facet_tags
+        joint_dofs = fem.locate_dofs_topological(self.V, self.dim - 1, facets.find(JOINT_TAG))
+        zero = np.zeros(self.dim, dtype=PETSc.ScalarType)
+        self.bcs = [fem.dirichletbc(zero, joint_dofs, self.V)]
+
+        self.ds_tip = ufl.Measure("ds", domain=self.mesh, subdomain_data=facets)(TIP_TAG)
+        self.dx = ufl.dx(domain=self.mesh)
+        self.tip_area = self._scalar(fem.Constant(self.mesh, 1.0) * self.ds_tip)
+        if self.tip_area <= 0:
+            raise ValueError(f"body {name!r}: the mesh has no facets tagged 'tip' ({TIP_TAG})")
+        # A 2-D body stands for a plate of the link's thickness: volumes carry that factor.
+        self.depth = model.geometry.thickness if self.dim == 2 else 1.0
+        self.X = ufl.SpatialCoordinate(self.mesh)
+        self._modes: list[fem.Function] = []
+        self.omegas = np.zeros(0)
+
+    # -- measures and forms ------------------------------------------------------------
+    def _scalar(self, form) -> float:
+        local = fem.assemble_scalar(fem.form(form))
+        return self.comm.allreduce(local, op=MPI.SUM)
+
+    def dm(self, integrand):
+        """∫ integrand dm over the body: density × volume plus the smeared tip mass."""
+        rho = self.model.material.density * self.depth
+        form = rho * integrand * self.dx
+        if self.model.tip_mass > 0:
+            form = form + (self.model.tip_mass / self.tip_area) * integrand * self.ds_tip
+        return form
+
+    def strain(self, u):
+        return ufl.sym(ufl.grad(u))
+
+    def stress(self, u):
+        model = "3d" if self.dim == 3 else self.model.stress_state
+        lam, mu = self.model.material.lame_parameters(model)
+        eps = self.strain(u)
+        return lam * ufl.tr(eps) * ufl.Identity(self.dim) + 2 * mu * eps
+
+    def stiffness_form(self):
+        u, v = ufl.TrialFunction(self.V), ufl.TestFunction(self.V)
+        return self.depth * ufl.inner(self.stress(u), self.strain(v)) * self.dx
+
+    def mass_form(self):
+        u, v = ufl.TrialFunction(self.V), ufl.TestFunction(self.V)
+        return self.dm(ufl.inner(u, v))
+
+    def vector(self, linear_form) -> PETSc.Vec:
+        """Assembled right-hand side with ghosts summed into owners (ready for dot)."""
+        b = fem.petsc.assemble_vector(fem.form(linear_form))
+        b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
+        return b
+
+    def gravity_form(self, g_body: np.ndarray):
+        """Linear form of the body force of a body-frame gravity vector g [m/s^2]."""
+        v = ufl.TestFunction(self.V)
+        g = fem.Constant(self.mesh, np.asarray(g_body[: self.dim], dtype=PETSc.ScalarType))
+        return self.dm(ufl.inner(g, v))
+
+    def tip_average_form(self, component: int):
+        """ℓ(v) = mean of v_component over the tip face (the tip probe)."""
+        v = ufl.TestFunction(self.V)
+        return v[component] / self.tip_area * self.ds_tip
+
+    # -- modes ---------------------------------------------------------------------------
+    def compute_modes(self, n: int) -> np.ndarray:
+        """Clamped-interface eigenmodes (M-normalised) by SLEPc shift-invert about 0."""
+        K = _compat.assemble_matrix(self.stiffness_form(), self.bcs, diagonal=1.0)
+        M = _compat.assemble_matrix(self.mass_form(), self.bcs, diagonal=0.0)
+        eps = SLEPc.EPS().create(self.comm)
+        eps.setOptionsPrefix(f"flexcreep_{self.name}_modes_")
+        eps.setOperators(K, M)
+        eps.setProblemType(SLEPc.EPS.ProblemType.GHEP)
+        eps.setDimensions(nev=n)
+        eps.setTarget(0.0)
+        eps.setWhichEigenpairs(SLEPc.EPS.Which.TARGET_REAL)
+        eps.setTolerances(tol=1e-12, max_it=500)
+        st = eps.getST()
+        st.setType(SLEPc.ST.Type.SINVERT)
+        ksp = st.getKSP()
+        ksp.setType("preonly")
+        pc = ksp.getPC()
+        pc.setType("lu")
+        pc.setFactorSolverType("mumps")
+        eps.setFromOptions()
+        eps.solve()
+        nconv = eps.getConverged()
+        if nconv < n:
+            raise RuntimeError(
+                f"body {self.name!r}: SLEPc converged {nconv} of {n} requested modes "
+                f"(reason {eps.getConvergedReason()}); use fewer modes or a finer mesh"
+            )
+        pairs = []
+        for i in range(nconv):
+            mode = fem.Function(self.V)
+            lam = eps.getEigenpair(i, _compat.petsc_vec(mode)).real
+            pairs.append((lam, mode))
+        pairs.sort(key=lambda p: p[0])
+        pairs = pairs[:n]
+        if pairs[0][0] <= 0:
+            raise RuntimeError(f"body {self.name!r}: non-positive eigenvalue {pairs[0][0]:.3e}")
+        self._stiffness = K
+        self._modes = []
+        for _, mode in pairs:
+            mode.x.scatter_forward()
+            self._modes.append(self._fix_sign(mode))
+        self.omegas = np.sqrt([lam for lam, _ in pairs])
+        return self.omegas
+
+    def _fix_sign(self, mode: fem.Function) -> fem.Function:
+        """Deterministic sign: the tip-averaged displacement's largest component is positive."""
+        tip = np.array([self.vector(self.tip_average_form(a)).dot(_compat.petsc_vec(mode)) for a in range(self.dim)])
+        if tip[np.argmax(np.abs(tip))] < 0:
+            _compat.petsc_vec(mode).scale(-1.0)
+            mode.x.scatter_forward()
+        return mode
+
+    @property
+    def modes(self) -> list[fem.Function]:
+        return self._modes
+
+    # -- reduction -----------------------------------------------------------------------
+    def project(self, b: PETSc.Vec) -> np.ndarray:
+        """Φᵀ b for an assembled vector b (global dot products)."""
+        return np.array([b.dot(_compat.petsc_vec(phi)) for phi in self._modes])
+
+    def reduce(self, n: int) -> ReducedBody:
+        """Modes plus inertia invariants, reduced stiffness and probe maps (see ReducedBody)."""
+        if len(self._modes) != n:
+            self.compute_modes(n)
+        d = self.dim
+        X = self.X
+        v = ufl.TestFunction(self.V)
+        u = ufl.TrialFunction(self.V)
+        vecs = [_compat.petsc_vec(phi) for phi in self._modes]
+
+        mass = self._scalar(self.dm(fem.Constant(self.mesh, 1.0)))
+        S = np.zeros(3)
+        J = np.zeros((3, 3))
+        C = np.zeros((3, n))
+        D = np.zeros((3, 3, n))
+        E = np.zeros((3, 3, n, n))
+        for a in range(d):
+            S[a] = self._scalar(self.dm(X[a]))
+            C[a] = self.project(self.vector(self.dm(v[a])))
+            for b in range(d):
+                J[a, b] = self._scalar(self.dm(X[a] * X[b]))
+                D[a, b] = self.project(self.vector(self.dm(X[a] * v[b])))
+                Mab = _compat.assemble_matrix(self.dm(u[b] * v[a]), [], diagonal=0.0)
+                work = Mab.createVecLeft()
+                for l, phi_l in enumerate(vecs):
+                    Mab.mult(phi_l, work)  # (M_ab Φ_l)_i = ∫ φ_i[a] Φ_l[b]
+                    E[a, b, :, l] = [phi_k.dot(work) for phi_k in vecs]
+        work = self._stiffness.createVecLeft()
+        Kr = np.zeros((n, n))
+        for l, phi_l in enumerate(vecs):
+            self._stiffness.mult(phi_l, work)
+            Kr[:, l] = [phi_k.dot(work) for phi_k in vecs]
+        Kr = 0.5 * (Kr + Kr.T)
+
+        tip = np.zeros((3, n))
+        for a in range(d):
+            tip[a] = self.project(self.vector(self.tip_average_form(a)))
+        tip_point = np.array([self.model.geometry.length, 0.0, 0.0])
+        return ReducedBody(
+            name=self.name, mass=mass, S=S, J=J, C=C, D=D, E=E, K=Kr, omegas=self.omegas.copy(),
+            probes={"tip": tip}, probe_points={"tip": tip_point},
+        )
+
+    def displacement(self, eta: np.ndarray, out: fem.Function) -> fem.Function:
+        """u = Φ η written into ``out`` (a Function on self.V)."""
+        vec = _compat.petsc_vec(out)
+        vec.set(0.0)
+        for coeff, phi in zip(eta, self._modes):
+            vec.axpy(float(coeff), _compat.petsc_vec(phi))
+        out.x.scatter_forward()
+        return out

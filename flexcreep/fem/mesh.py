@@ -1,0 +1,174 @@
+"""Gmsh meshes of links, written as ``.msh`` and read back into dolfinx.
+
+A link occupies ``0 <= x <= length`` with its joint face at ``x = 0`` and its tip
+face at ``x = length``; it is centred on the x axis in the other directions. The
+geometry is always straight-sided and meshed with linear cells: the element
+order of the finite-element *space* (P1 or P2) is chosen in ``fem.forms``.
+
+Physical groups (the contract with user-supplied ``.msh`` files):
+
+========  ====  ==========================================
+group     tag   entities
+========  ====  ==========================================
+link      1     all cells (surfaces in 2-D, volumes in 3-D)
+joint     1     boundary facets at x = 0 (clamped interface)
+tip       2     boundary facets at x = length
+========  ====  ==========================================
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+from mpi4py import MPI
+
+from flexcreep.fem import _compat
+
+CELL_TAG = 1
+JOINT_TAG = 1
+TIP_TAG = 2
+
+#: Where generated meshes are cached (overridable for read-only installs).
+MESH_CACHE = Path(os.environ.get("FLEXCREEP_MESH_CACHE", Path(__file__).parents[2] / "meshes" / "cache"))
+
+
+@dataclass(frozen=True)
+class LinkGeometry:
+    """A straight link: ``kind`` is "rectangle" (2-D, plane stress/strain) or "box" (3-D).
+
+    ``length`` along x, ``height`` along y (the plane of motion), ``thickness`` along z [m].
+    """
+
+    kind: str
+    length: float
+    height: float
+    thickness: float
+
+    @property
+    def dim(self) -> int:
+        return 2 if self.kind == "rectangle" else 3
+
+
+@dataclass(frozen=True)
+class MeshSpec:
+    """How to mesh a link.
+
+    ``divisions``: structured cells per direction (x, y[, z]); each rectangle is split
+    into two triangles along ``diagonal`` ("right", "left" or "alternate"), each box
+    into six tetrahedra. ``size``: target cell size [m] for an unstructured mesh.
+    ``file``: read this ``.msh`` instead of generating one (physical groups as above).
+    Exactly one of the three is given.
+    """
+
+    divisions: tuple[int, ...] | None = None
+    size: float | None = None
+    diagonal: str = "right"
+    file: str | None = None
+
+
+@dataclass
+class LinkMesh:
+    mesh: object  # dolfinx.mesh.Mesh
+    cell_tags: object
+    facet_tags: object
+    path: Path
+
+
+def msh_path(geometry: LinkGeometry, spec: MeshSpec) -> Path:
+    """The ``.msh`` file for a geometry and spec: a user file, or a cache entry named by content."""
+    if spec.file is not None:
+        return Path(spec.file)
+    key = json.dumps({"geometry": asdict(geometry), "mesh": asdict(spec)}, sort_keys=True)
+    digest = hashlib.sha1(key.encode()).hexdigest()[:12]
+    return MESH_CACHE / f"{geometry.kind}-{digest}.msh"
+
+
+def link_mesh(geometry: LinkGeometry, spec: MeshSpec, comm: MPI.Comm = MPI.COMM_WORLD) -> LinkMesh:
+    """Generate (on rank 0, unless cached) and read the link mesh on ``comm``."""
+    path = msh_path(geometry, spec)
+    if comm.rank == 0 and not path.exists():
+        if spec.file is not None:
+            raise FileNotFoundError(f"mesh.file = {spec.file!r} does not exist")
+        _write_msh(geometry, spec, path)
+    comm.barrier()
+    mesh, cell_tags, facet_tags = _compat.read_msh(path, comm, geometry.dim)
+    return LinkMesh(mesh, cell_tags, facet_tags, path)
+
+
+def _write_msh(geometry: LinkGeometry, spec: MeshSpec, path: Path) -> None:
+    import gmsh
+
+    gmsh.initialize()
+    try:
+        gmsh.option.setNumber("General.Terminal", 0)
+        gmsh.model.add("link")
+        if geometry.kind == "rectangle":
+            _rectangle(gmsh, geometry, spec)
+        else:
+            _box(gmsh, geometry, spec)
+        gmsh.model.mesh.generate(geometry.dim)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        partial = path.with_suffix(".part.msh")
+        gmsh.write(str(partial))
+        partial.replace(path)  # atomic: a crashed run never leaves half a mesh in the cache
+    finally:
+        gmsh.finalize()
+
+
+def _tag_faces(gmsh, dim: int, length: float) -> None:
+    """Physical groups for the cells, the joint face (x = 0) and the tip face (x = length)."""
+    eps = 1e-9 * max(length, 1.0)
+    joint, tip = [], []
+    for _, tag in gmsh.model.getEntities(dim - 1):
+        x0, _, _, x1, _, _ = gmsh.model.getBoundingBox(dim - 1, tag)
+        if abs(x0) < eps and abs(x1) < eps:
+            joint.append(tag)
+        elif abs(x0 - length) < eps and abs(x1 - length) < eps:
+            tip.append(tag)
+    cells = [tag for _, tag in gmsh.model.getEntities(dim)]
+    gmsh.model.addPhysicalGroup(dim, cells, CELL_TAG)
+    gmsh.model.setPhysicalName(dim, CELL_TAG, "link")
+    gmsh.model.addPhysicalGroup(dim - 1, joint, JOINT_TAG)
+    gmsh.model.setPhysicalName(dim - 1, JOINT_TAG, "joint")
+    gmsh.model.addPhysicalGroup(dim - 1, tip, TIP_TAG)
+    gmsh.model.setPhysicalName(dim - 1, TIP_TAG, "tip")
+
+
+def _rectangle(gmsh, g: LinkGeometry, spec: MeshSpec) -> None:
+    geo = gmsh.model.geo
+    h = g.height / 2
+    p = [geo.addPoint(0, -h, 0), geo.addPoint(g.length, -h, 0), geo.addPoint(g.length, h, 0), geo.addPoint(0, h, 0)]
+    lines = [geo.addLine(p[i], p[(i + 1) % 4]) for i in range(4)]
+    surface = geo.addPlaneSurface([geo.addCurveLoop(lines)])
+    geo.synchronize()
+    if spec.divisions is not None:
+        nx, ny = spec.divisions
+        for line, n in zip(lines, (nx, ny, nx, ny)):
+            gmsh.model.mesh.setTransfiniteCurve(line, n + 1)
+        gmsh.model.mesh.setTransfiniteSurface(surface, spec.diagonal.capitalize())
+    else:
+        gmsh.option.setNumber("Mesh.CharacteristicLengthMax", spec.size)
+        gmsh.option.setNumber("Mesh.CharacteristicLengthMin", spec.size)
+    _tag_faces(gmsh, 2, g.length)
+
+
+def _box(gmsh, g: LinkGeometry, spec: MeshSpec) -> None:
+    volume = gmsh.model.occ.addBox(0, -g.height / 2, -g.thickness / 2, g.length, g.height, g.thickness)
+    gmsh.model.occ.synchronize()
+    if spec.divisions is not None:
+        for _, curve in gmsh.model.getEntities(1):
+            x0, y0, z0, x1, y1, z1 = gmsh.model.getBoundingBox(1, curve)
+            extent = (x1 - x0, y1 - y0, z1 - z0)
+            axis = max(range(3), key=lambda i: extent[i])
+            gmsh.model.mesh.setTransfiniteCurve(curve, spec.divisions[axis] + 1)
+        for _, face in gmsh.model.getEntities(2):
+            gmsh.model.mesh.setTransfiniteSurface(face)
+        gmsh.model.mesh.setTransfiniteVolume(volume)
+    else:
+        gmsh.option.setNumber("Mesh.CharacteristicLengthMax", spec.size)
+        gmsh.option.setNumber("Mesh.CharacteristicLengthMin", spec.size)
+    _tag_faces(gmsh, 3, g.length)

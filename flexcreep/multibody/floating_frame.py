@@ -1,0 +1,129 @@
+"""Kane's equations of one modal body in a floating frame, closed-form in its invariants.
+
+The body frame moves with origin acceleration a_O, angular velocity ω and angular
+acceleration α (all in body components). A material point sits at
+w = X + u, u = Φ η, and its absolute acceleration in body components is
+
+    a = Φ η̈ + 2 ω̃ Φ η̇ + (α̃ + ω̃ω̃) w + a_O                              (Coriolis, Euler,
+                                                                       centrifugal, frame)
+
+The partial velocities of the elastic speeds η̇_k are Φ_k (paper Eq. 63 with the modal
+map of Eq. 87), so Kane's equations for the elastic coordinates read
+
+    ∫ Φ_kᵀ (a − g) dm + (K η)_k = 0,
+
+    M η̈ + 2 G(ω) η̇ + (K + H(α̃ + ω̃ω̃)) η = −Σ_ab (α̃ + ω̃ω̃)_ab D[b,a,:] − Cᵀ(a_O − g),
+
+with G(Ω) = Σ_ab Ω_ab E[a,b] (the skew coupling ∫Φᵀ ω̃ Φ dm) and H the same
+contraction of α̃ + ω̃ω̃. The partial angular velocity of the joint rate is its axis,
+so the joint's generalized constraint force is the axis component of the moment of
+the inertia and gravity forces about the joint; the reaction force is ∫(a − g) dm.
+Every term costs O(n²) per step: the mesh never enters.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from flexcreep.multibody.reduced_body import ReducedBody
+
+_LEVI_CIVITA = np.zeros((3, 3, 3))
+for _i, _j, _k in ((0, 1, 2), (1, 2, 0), (2, 0, 1)):
+    _LEVI_CIVITA[_i, _j, _k] = 1.0
+    _LEVI_CIVITA[_i, _k, _j] = -1.0
+
+
+def skew(w: np.ndarray) -> np.ndarray:
+    """w̃ with w̃ x = w × x."""
+    return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+
+
+@dataclass
+class FrameMotion:
+    """Kinematics of a body frame, in body components."""
+
+    rotation: np.ndarray  # (3, 3) A: body -> inertial
+    omega: np.ndarray  # (3,) [rad/s]
+    alpha: np.ndarray  # (3,) [rad/s^2]
+    a_origin: np.ndarray  # (3,) [m/s^2]
+
+
+@dataclass
+class JointLoads:
+    force: np.ndarray  # (3,) reaction force on the body, body frame [N]
+    moment: np.ndarray  # (3,) reaction moment on the body about the joint, body frame [N m]
+
+
+class ModalBodyTerms:
+    """Precomputed contractions of a ReducedBody's invariants for fast per-step terms."""
+
+    def __init__(self, body: ReducedBody):
+        n = body.n_modes
+        self.body = body
+        self.n = n
+        self.M = body.M
+        self.K = body.K
+        self.C = body.C
+        self._E9 = body.E.reshape(9, n * n)  # E[a,b] flattened for Σ_ab Ω_ab E[a,b]
+        self._Dt9 = body.D.transpose(1, 0, 2).reshape(9, n)  # D[b,a,:] at (a,b)
+
+    def contract(self, Omega: np.ndarray) -> np.ndarray:
+        """Σ_ab Ω_ab E[a,b]  (n × n)."""
+        return (Omega.reshape(9) @ self._E9).reshape(self.n, self.n)
+
+    def elastic_equation(self, frame: FrameMotion, g_body: np.ndarray, eta, deta, ddeta):
+        """Residual of the modal equations and its Jacobians (∂/∂η̈, ∂/∂η̇, ∂/∂η)."""
+        w_tilde = skew(frame.omega)
+        Omega2 = skew(frame.alpha) + w_tilde @ w_tilde
+        G2 = 2.0 * self.contract(w_tilde)
+        stiff = self.K + self.contract(Omega2)
+        load = Omega2.reshape(9) @ self._Dt9 + (frame.a_origin - g_body) @ self.C
+        residual = self.M @ ddeta + G2 @ deta + stiff @ eta + load
+        return residual, self.M, G2, stiff
+
+    # -- diagnostics (not on the Newton path) ----------------------------------------------
+    def joint_loads(self, frame: FrameMotion, g_body, eta, deta, ddeta) -> JointLoads:
+        """Force and moment the joint exerts on the body: ∫(a − g) dm and ∫ w × (a − g) dm."""
+        b = self.body
+        E = b.E
+        w_tilde = skew(frame.omega)
+        Omega2 = skew(frame.alpha) + w_tilde @ w_tilde
+        first = b.S + b.C @ eta  # ∫ w dm
+        Wd = b.D + np.einsum("ablk,l->abk", E, eta)  # ∫ w_a Φ_bk dm
+        Jw = self.second_moment(eta)
+        rel = frame.a_origin - g_body
+        force = b.C @ ddeta + 2.0 * w_tilde @ (b.C @ deta) + Omega2 @ first + b.mass * rel
+        # Q_ab = ∫ w_a (a − g)_b dm
+        Q = (
+            Wd @ ddeta
+            + 2.0 * (Wd @ deta) @ w_tilde.T
+            + Jw @ Omega2.T
+            + np.outer(first, rel)
+        )
+        moment = np.einsum("iab,ab->i", _LEVI_CIVITA, Q)
+        return JointLoads(force, moment)
+
+    def second_moment(self, eta) -> np.ndarray:
+        """∫ w ⊗ w dm of the deformed body."""
+        b = self.body
+        Dη = b.D @ eta
+        return b.J + Dη + Dη.T + np.einsum("abkl,k,l->ab", b.E, eta, eta)
+
+    def kinetic_energy(self, frame: FrameMotion, eta, deta) -> float:
+        """½ ∫ |ω × w + u̇|² dm (the joint origin is fixed in this slice: v_O = 0)."""
+        b = self.body
+        w_tilde = skew(frame.omega)
+        Jw = self.second_moment(eta)
+        Wd = b.D + np.einsum("ablk,l->abk", b.E, eta)
+        rot = np.einsum("ab,ac,bc->", w_tilde, w_tilde, Jw)
+        cross = 2.0 * np.einsum("ab,ba->", w_tilde, Wd @ deta)
+        return 0.5 * (rot + cross + deta @ self.M @ deta)
+
+    def strain_energy(self, eta) -> float:
+        return 0.5 * eta @ self.K @ eta
+
+    def gravity_energy(self, frame: FrameMotion, g_inertial, eta) -> float:
+        """−g · A ∫ w dm (joint at the inertial origin)."""
+        return -g_inertial @ (frame.rotation @ (self.body.S + self.body.C @ eta))

@@ -1,0 +1,54 @@
+"""The plain-array record a flexible body hands to the multibody layer.
+
+All vectors are 3-D (a planar body has zero z components), expressed in the body
+frame, whose origin is the inboard joint. With modal displacement u(X) = Φ(X) η and
+the mass measure dm (density × volume, plus the tip mass smeared over the tip face),
+the inertia invariants are
+
+    m = ∫dm,  S = ∫X dm,  J = ∫X⊗X dm,
+    C[a,k] = ∫Φ_ak dm,  D[a,b,k] = ∫X_a Φ_bk dm,  E[a,b,k,l] = ∫Φ_ak Φ_bl dm.
+
+``∫ΦᵀΦ dm`` is the trace of E over (a, b); the skew couplings ``∫Φᵀ S̃ Φ dm`` are
+contractions of E with a skew matrix. They are computed once by the fem layer, so the
+time loop's cost depends on the number of modes, not on the mesh.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass
+class ReducedBody:
+    name: str
+    mass: float  # [kg]
+    S: np.ndarray  # (3,) first moment [kg m]
+    J: np.ndarray  # (3, 3) second moment ∫X⊗X dm [kg m^2]
+    C: np.ndarray  # (3, n)
+    D: np.ndarray  # (3, 3, n)
+    E: np.ndarray  # (3, 3, n, n)
+    K: np.ndarray  # (n, n) reduced stiffness [N/m per modal unit]
+    omegas: np.ndarray  # (n,) clamped-interface natural circular frequencies [rad/s]
+    probes: dict[str, np.ndarray] = field(default_factory=dict)  # name -> (3, n) modal map
+    probe_points: dict[str, np.ndarray] = field(default_factory=dict)  # name -> (3,) position X
+
+    def __post_init__(self) -> None:
+        n = self.n_modes
+        shapes = {"S": (3,), "J": (3, 3), "C": (3, n), "D": (3, 3, n), "E": (3, 3, n, n), "K": (n, n)}
+        for key, shape in shapes.items():
+            value = getattr(self, key)
+            if value.shape != shape:
+                raise ValueError(f"ReducedBody.{key} has shape {value.shape}, expected {shape}")
+            if not np.all(np.isfinite(value)):
+                raise FloatingPointError(f"ReducedBody.{key} of body {self.name!r} is not finite")
+        self.M = np.einsum("aakl->kl", self.E)  # ∫ΦᵀΦ dm
+
+    @property
+    def n_modes(self) -> int:
+        return self.omegas.size
+
+    @property
+    def frequencies_hz(self) -> np.ndarray:
+        return self.omegas / (2 * np.pi)

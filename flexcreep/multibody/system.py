@@ -1,0 +1,77 @@
+"""A flexible body on a prescribed revolute joint to ground (axis z, origin fixed).
+
+The generalized speeds are the joint rate θ̇ (prescribed, so its Kane equation yields
+the joint torque) and the elastic rates η̇ (free). The joint rotates the body frame
+about the inertial z axis: A = R_z(θ), ω = α/θ̈ = θ̇ e_z, a_O = 0.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from flexcreep.multibody.floating_frame import FrameMotion, ModalBodyTerms
+from flexcreep.multibody.motion import PrescribedAngle
+from flexcreep.multibody.reduced_body import ReducedBody
+
+_Z = np.array([0.0, 0.0, 1.0])
+
+
+def rotation_z(theta: float) -> np.ndarray:
+    c, s = math.cos(theta), math.sin(theta)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+@dataclass
+class Diagnostics:
+    """Derived quantities at one instant (body-frame vectors)."""
+
+    joint_force: np.ndarray
+    joint_torque: float
+    kinetic: float
+    strain: float
+    gravity: float
+
+    @property
+    def energy(self) -> float:
+        return self.kinetic + self.strain + self.gravity
+
+
+class SwingingLink:
+    """R(t, η, η̇, η̈) = 0 for the elastic coordinates of a link on a driven joint."""
+
+    def __init__(self, body: ReducedBody, motion: PrescribedAngle, gravity: np.ndarray):
+        self.body = body
+        self.terms = ModalBodyTerms(body)
+        self.motion = motion
+        self.gravity = np.zeros(3)
+        self.gravity[: len(gravity)] = gravity
+        self.n = body.n_modes
+
+    def frame(self, t: float) -> FrameMotion:
+        m = self.motion
+        return FrameMotion(rotation_z(m.angle(t)), m.rate(t) * _Z, m.acceleration(t) * _Z, np.zeros(3))
+
+    def residual(self, t, q, v, qdd):
+        frame = self.frame(t)
+        g_body = frame.rotation.T @ self.gravity
+        return self.terms.elastic_equation(frame, g_body, q, v, qdd)
+
+    def static_gravity_deflection(self, t: float) -> np.ndarray:
+        """η of the static equilibrium under gravity alone at the pose θ(t): K η = Cᵀ g_body."""
+        g_body = rotation_z(self.motion.angle(t)).T @ self.gravity
+        return np.linalg.solve(self.body.K, self.body.C.T @ g_body)
+
+    def diagnostics(self, t, q, v, qdd) -> Diagnostics:
+        frame = self.frame(t)
+        g_body = frame.rotation.T @ self.gravity
+        loads = self.terms.joint_loads(frame, g_body, q, v, qdd)
+        return Diagnostics(
+            joint_force=loads.force,
+            joint_torque=float(loads.moment[2]),
+            kinetic=self.terms.kinetic_energy(frame, q, v),
+            strain=self.terms.strain_energy(q),
+            gravity=self.terms.gravity_energy(frame, self.gravity, q),
+        )

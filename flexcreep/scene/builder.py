@@ -1,0 +1,66 @@
+"""Turn a validated scene into a run plan, deciding which terms the scene needs."""
+
+from __future__ import annotations
+
+import numpy as np
+import sympy
+
+from flexcreep.coupling.run import BodyPlan, RunPlan
+from flexcreep.fem.body import BodyModel
+from flexcreep.fem.mesh import LinkGeometry, MeshSpec
+from flexcreep.materials.elastic import IsotropicElastic
+from flexcreep.multibody.motion import PrescribedAngle
+
+
+def build(scene: dict) -> RunPlan:
+    bodies = [_body(b, i, scene["parameters"]) for i, b in enumerate(scene["bodies"])]
+    sim, out = scene["simulation"], scene["output"]
+    gravity = np.array(scene["gravity"])
+    return RunPlan(
+        name=scene["name"],
+        bodies=bodies,
+        gravity=gravity,
+        t_end=sim["t_end"],
+        dt=sim["dt"],
+        rho_inf=sim["rho_inf"],
+        initial=sim["initial"],
+        newton_rtol=sim["newton_rtol"],
+        output_every=out["every"],
+        xdmf=out["xdmf"],
+        plots=out["plots"],
+        active_terms=active_terms(bodies, gravity),
+    )
+
+
+def _body(b: dict, index: int, parameters: dict) -> BodyPlan:
+    g, m, mat, joint = b["geometry"], b["mesh"], b["material"], b["joint"]
+    geometry = LinkGeometry(g["kind"], g["length"], g["height"], g["thickness"])
+    material = IsotropicElastic(E=mat["E"], nu=mat["nu"], density=mat["density"], alpha=mat["alpha"],
+                                name=f"bodies[{index}].material")
+    divisions = tuple(m["divisions"]) if m["divisions"] is not None else None
+    mesh = MeshSpec(divisions=divisions, size=m["size"], diagonal=m["diagonal"], file=m["file"])
+    model = BodyModel(geometry, material, degree=m["order"], stress_state=mat["stress_state"],
+                      tip_mass=b["tip_mass"])
+    motion = PrescribedAngle.from_scene(angle=joint["angle"], rate=joint["rate"], angle0=joint["angle0"],
+                                        parameters=parameters, field=f"bodies[{index}].joint")
+    return BodyPlan(b["name"], geometry, mesh, model, b["modes"]["count"], motion)
+
+
+def active_terms(bodies: list[BodyPlan], gravity: np.ndarray) -> dict[str, str]:
+    """The physical terms this scene exercises, each with the reason (summary.json, `explain`)."""
+    terms = {"elastic stiffness K": "flexible bodies"}
+    t = sympy.Symbol("t", real=True)
+    for b in bodies:
+        theta = b.motion.angle_expr
+        rate, accel = sympy.diff(theta, t), sympy.diff(theta, t, 2)
+        if rate != 0:
+            terms["rigid-flexible coupling"] = f"joint of {b.name!r} moves: θ̇ = {rate}"
+            terms["centrifugal (ω̃ω̃ softening and load)"] = f"θ̇ ≠ 0 on {b.name!r}"
+            terms["Coriolis (2 ω̃ Φ η̇)"] = f"θ̇ ≠ 0 on {b.name!r}"
+        if accel != 0:
+            terms["Euler (α̃ w)"] = f"θ̈ = {accel} on {b.name!r}"
+        if b.model.tip_mass > 0:
+            terms["tip mass"] = f"{b.model.tip_mass} kg on {b.name!r}"
+    if np.any(gravity != 0):
+        terms["gravity"] = f"g = {gravity.tolist()} m/s²"
+    return terms

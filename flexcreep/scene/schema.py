@@ -1,0 +1,301 @@
+"""The scene schema: every TOML field flexcreep accepts, its type, default, range and doc.
+
+One table drives validation, the defaults, ``docs/scenes.md`` (``python -m
+flexcreep.scene.docs``) and the bad-value tests, so the three cannot drift apart.
+Validation runs before any mesh is built; an error names the field, the value and what
+is allowed.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import tomllib
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any, Callable
+
+REQUIRED = object()
+
+
+class SceneError(ValueError):
+    """A scene that cannot run, with the offending field named."""
+
+
+@dataclass(frozen=True)
+class Field:
+    path: str  # dotted; "bodies[]." marks a field of each body
+    kind: str  # "float", "int", "str", "bool", "floats", "ints", "table"
+    doc: str
+    default: Any = REQUIRED
+    choices: tuple = ()
+    check: Callable[[Any], str | None] | None = None  # returns what is allowed, or None if fine
+    unit: str = ""
+    bad: tuple = ()  # values the tests feed in to see the error (type errors are added)
+
+    @property
+    def key(self) -> str:
+        return self.path.rsplit(".", 1)[-1]
+
+    @property
+    def section(self) -> str:
+        return self.path.rsplit(".", 1)[0] if "." in self.path else ""
+
+
+def positive(v):
+    return None if v > 0 and math.isfinite(v) else "a finite value > 0"
+
+
+def non_negative(v):
+    return None if v >= 0 and math.isfinite(v) else "a finite value >= 0"
+
+
+def in_range(lo, hi, lo_open=False, hi_open=False):
+    def check(v):
+        ok = (lo < v if lo_open else lo <= v) and (v < hi if hi_open else v <= hi)
+        if ok and math.isfinite(v):
+            return None
+        return f"{lo} {'<' if lo_open else '<='} value {'<' if hi_open else '<='} {hi}"
+
+    return check
+
+
+def all_positive(v):
+    return None if all(x > 0 for x in v) else "all entries > 0"
+
+
+B = "bodies[]."
+FIELDS: tuple[Field, ...] = (
+    Field("name", "str", "Scene name, used in outputs and summary.json.", "scene", bad=(3,)),
+    Field("description", "str", "Free text.", ""),
+    Field("gravity", "floats", "Gravity vector in the inertial frame (3 components).", [0.0, 0.0, 0.0],
+          check=lambda v: None if len(v) == 3 else "exactly 3 components", unit="m/s²",
+          bad=([0.0, -9.81],)),
+    Field("parameters", "table", "Named numbers usable in motion expressions (e.g. `A = 2.0`).", {},
+          bad=({"A": "x"},)),
+    Field(B + "name", "str", "Body name (outputs are named after it).", "link"),
+    Field(B + "geometry.kind", "str", "`rectangle`: 2-D plane link; `box`: 3-D link.", "rectangle",
+          choices=("rectangle", "box"), bad=("beam",)),
+    Field(B + "geometry.length", "float", "Length along the body x axis (joint at x = 0).", REQUIRED,
+          check=positive, unit="m", bad=(0.0, -1.0)),
+    Field(B + "geometry.height", "float", "Height along y, in the plane of motion.", REQUIRED,
+          check=positive, unit="m", bad=(0.0,)),
+    Field(B + "geometry.thickness", "float", "Thickness along z (a 2-D link is a plate of it).", REQUIRED,
+          check=positive, unit="m", bad=(-0.01,)),
+    Field(B + "mesh.order", "int", "Lagrange degree of the displacement field (the mesh itself is "
+          "straight-sided and linear).", 2, choices=(1, 2), bad=(3,)),
+    Field(B + "mesh.divisions", "ints", "Structured cells per direction (x, y[, z]); rectangles split "
+          "into 2 triangles, boxes into 6 tetrahedra. One of divisions/size/file.", None,
+          check=all_positive, bad=([0, 1],)),
+    Field(B + "mesh.size", "float", "Target cell size of an unstructured Gmsh mesh.", None,
+          check=positive, unit="m", bad=(0.0,)),
+    Field(B + "mesh.diagonal", "str", "How structured rectangles are split.", "right",
+          choices=("right", "left", "alternate"), bad=("up",)),
+    Field(B + "mesh.file", "str", "A `.msh` file to read instead (physical groups: cells 1, joint "
+          "facets 1, tip facets 2), relative to the scene file.", None, bad=(5,)),
+    Field(B + "material.E", "float", "Young's modulus.", REQUIRED, check=positive, unit="Pa",
+          bad=(0.0, -2e11)),
+    Field(B + "material.nu", "float", "Poisson's ratio.", REQUIRED,
+          check=in_range(-1.0, 0.5, lo_open=True, hi_open=True), bad=(0.5, -1.0)),
+    Field(B + "material.density", "float", "Mass density.", REQUIRED, check=positive, unit="kg/m³",
+          bad=(0.0,)),
+    Field(B + "material.alpha", "float", "Linear thermal expansion coefficient.", 0.0,
+          check=non_negative, unit="1/K", bad=(-1e-5,)),
+    Field(B + "material.stress_state", "str", "2-D links only: `plane_stress` or `plane_strain`.",
+          "plane_stress", choices=("plane_stress", "plane_strain"), bad=("3d",)),
+    Field(B + "tip_mass", "float", "Point mass at the tip, smeared uniformly over the tip face.", 0.0,
+          check=non_negative, unit="kg", bad=(-10.0,)),
+    Field(B + "modes.count", "int", "Clamped-interface modes kept in the modal basis.", 6,
+          check=in_range(1, 60), bad=(0, 100)),
+    Field(B + "joint.type", "str", "Joint to ground: `revolute` about the inertial z axis.",
+          "revolute", choices=("revolute",), bad=("prismatic",)),
+    Field(B + "joint.angle", "str", "Prescribed joint angle θ(t) as an expression of t "
+          "(and [parameters]); θ̇, θ̈ are derived symbolically. One of angle/rate.", None,
+          unit="rad", bad=("t +", "foo*t")),
+    Field(B + "joint.rate", "str", "Prescribed joint rate θ̇(t) as an expression; θ is its "
+          "integral from `angle0`.", None, unit="rad/s", bad=("cos(",)),
+    Field(B + "joint.angle0", "float", "θ(0) when `rate` is given.", 0.0, unit="rad",
+          check=lambda v: None if math.isfinite(v) else "a finite value", bad=(math.inf,)),
+    Field("simulation.t_end", "float", "End time of the dynamic phase.", 0.2, check=positive,
+          unit="s", bad=(0.0, -1.0)),
+    Field("simulation.dt", "float", "Time step (fixed).", 1.0e-4, check=positive, unit="s", bad=(0.0,)),
+    Field("simulation.rho_inf", "float", "Generalized-α spectral radius at infinite frequency "
+          "(1: no numerical damping, 0: maximal).", 0.9, check=in_range(0.0, 1.0), bad=(1.5, -0.1)),
+    Field("simulation.initial", "str", "Initial elastic state: `rest` (zero deformation and rates) "
+          "or `static_gravity` (the static deflection under gravity at θ(0), zero rates).", "rest",
+          choices=("rest", "static_gravity"), bad=("moving",)),
+    Field("simulation.newton_rtol", "float", "Relative residual tolerance of the Newton iterations.",
+          1e-10, check=in_range(0.0, 1e-3, lo_open=True), bad=(0.0, 0.1)),
+    Field("output.every", "int", "Write XDMF every this many steps (probes are recorded every step).",
+          10, check=in_range(1, 10**9), bad=(0,)),
+    Field("output.xdmf", "bool", "Write XDMF time series per body.", True, bad=("yes",)),
+    Field("output.plots", "bool", "Write PNG plots of the probe series.", True, bad=(1,)),
+)
+FIELDS_BY_PATH = {f.path: f for f in FIELDS}
+SECTIONS = {f.section for f in FIELDS if f.section}
+
+
+def default_scene_path() -> Path:
+    return Path(str(resources.files("flexcreep.scene") / "paper_arm.toml"))
+
+
+def load(path: str | Path | None = None, overrides: list[str] = ()) -> dict:
+    """Read, override and validate a scene file (the built-in paper arm when ``path`` is None)."""
+    path = Path(path) if path is not None else default_scene_path()
+    if not path.exists():
+        raise SceneError(f"scene file {str(path)!r} does not exist")
+    try:
+        raw = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as err:
+        raise SceneError(f"{path}: not valid TOML: {err}") from None
+    for item in overrides:
+        apply_override(raw, item)
+    return validate(raw, base=path.parent)
+
+
+def apply_override(raw: dict, item: str) -> None:
+    """``simulation.dt=1e-4`` or ``bodies.0.modes.count=8``: the value is parsed as TOML."""
+    if "=" not in item:
+        raise SceneError(f"--set {item!r}: expected KEY=VALUE, e.g. simulation.dt=1e-4")
+    key, text = item.split("=", 1)
+    try:
+        value = tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = text  # a bare string such as an expression
+    node = raw
+    parts = key.strip().split(".")
+    for part in parts[:-1]:
+        if isinstance(node, list):
+            if not part.isdigit() or int(part) >= len(node):
+                raise SceneError(f"--set {item!r}: {part!r} is not an index of the list (0..{len(node) - 1})")
+            node = node[int(part)]
+        else:
+            node = node.setdefault(part, {})
+    node[parts[-1]] = value
+
+
+def validate(raw: dict, base: Path = Path(".")) -> dict:
+    """Check every field, fill defaults, and return the scene as nested dicts."""
+    raw = copy.deepcopy(raw)
+    bodies = raw.pop("bodies", None)
+    if not isinstance(bodies, list) or not bodies:
+        raise SceneError("bodies: need a non-empty array of tables ([[bodies]])")
+    if len(bodies) != 1:
+        raise SceneError(f"bodies: {len(bodies)} bodies given; this version runs exactly 1")
+    scene = _validate_tree(raw, prefix="")
+    scene["bodies"] = [_validate_body(b, i, base) for i, b in enumerate(bodies)]
+    sim = scene["simulation"]
+    if sim["dt"] > sim["t_end"]:
+        raise SceneError(f"simulation.dt = {sim['dt']} is larger than simulation.t_end = {sim['t_end']}")
+    from flexcreep.multibody.motion import PrescribedAngle
+
+    for i, body in enumerate(scene["bodies"]):
+        joint = body["joint"]
+        try:
+            PrescribedAngle.from_scene(angle=joint["angle"], rate=joint["rate"], angle0=joint["angle0"],
+                                       parameters=scene["parameters"], field=f"bodies[{i}].joint")
+        except ValueError as err:
+            raise SceneError(str(err)) from None
+    return scene
+
+
+def _validate_body(raw, index: int, base: Path) -> dict:
+    if not isinstance(raw, dict):
+        raise SceneError(f"bodies[{index}]: expected a table, got {raw!r}")
+    body = _validate_tree(raw, prefix=B, label=f"bodies[{index}].")
+    where = f"bodies[{index}]"
+    mesh = body["mesh"]
+    given = [k for k in ("divisions", "size", "file") if mesh[k] is not None]
+    if not given:
+        mesh["divisions"] = [20, 2] if body["geometry"]["kind"] == "rectangle" else [20, 2, 1]
+    elif len(given) > 1:
+        raise SceneError(f"{where}.mesh: give one of divisions, size or file, not {given}")
+    dim = 2 if body["geometry"]["kind"] == "rectangle" else 3
+    if mesh["divisions"] is not None and len(mesh["divisions"]) != dim:
+        raise SceneError(f"{where}.mesh.divisions = {mesh['divisions']} needs {dim} entries for a "
+                         f"{body['geometry']['kind']}")
+    if mesh["file"] is not None:
+        mesh["file"] = str((base / mesh["file"]).resolve())
+        if not Path(mesh["file"]).exists():
+            raise SceneError(f"{where}.mesh.file = {mesh['file']!r} does not exist")
+    joint = body["joint"]
+    if (joint["angle"] is None) == (joint["rate"] is None):
+        raise SceneError(f"{where}.joint: give exactly one of 'angle' or 'rate'")
+    return body
+
+
+def _validate_tree(raw: dict, prefix: str, label: str | None = None) -> dict:
+    """Validate the fields under ``prefix`` (excluding bodies at the top level)."""
+    label = prefix if label is None else label
+    fields = [f for f in FIELDS if f.path.startswith(prefix) and (prefix or not f.path.startswith(B))]
+    known_sections = {f.section[len(prefix):] for f in fields if f.section[len(prefix):]}
+    known_keys = {f.path[len(prefix):] for f in fields}
+    out: dict = {}
+    flat = _flatten(raw, known_sections, label)
+    for key in flat:
+        if key not in known_keys:
+            allowed = sorted(k for k in known_keys | known_sections if _section(k) == _section(key))
+            raise SceneError(f"{label}{key}: unknown field (allowed here: {', '.join(allowed)})")
+    for f in fields:
+        key = f.path[len(prefix):]
+        value = flat.get(key, f.default)
+        if value is REQUIRED:
+            raise SceneError(f"{label}{key}: required field is missing ({f.doc})")
+        if value is not None:
+            value = _check(f, value, label + key)
+        node = out
+        for part in key.split(".")[:-1]:
+            node = node.setdefault(part, {})
+        node[key.split(".")[-1]] = copy.deepcopy(value)
+    return out
+
+
+def _section(key: str) -> str:
+    return key.rsplit(".", 1)[0] if "." in key else ""
+
+
+def _flatten(raw: dict, sections: set[str], label: str, prefix: str = "") -> dict:
+    flat = {}
+    for key, value in raw.items():
+        path = prefix + key
+        if isinstance(value, dict) and path in sections:
+            flat.update(_flatten(value, sections, label, path + "."))
+        else:
+            flat[path] = value
+    return flat
+
+
+_SCALAR = {"float": (int, float), "int": (int,), "str": (str,), "bool": (bool,)}
+
+
+def _check(f: Field, value, name: str):
+    def fail(allowed: str):
+        raise SceneError(f"{name} = {value!r} is not allowed: need {allowed}")
+
+    if f.kind in _SCALAR:
+        if isinstance(value, bool) and f.kind != "bool" or not isinstance(value, _SCALAR[f.kind]):
+            fail(f"a {f.kind}")
+        if f.kind == "float":
+            value = float(value)
+    elif f.kind in ("floats", "ints"):
+        item = (int, float) if f.kind == "floats" else (int,)
+        if not isinstance(value, list) or not all(
+            isinstance(x, item) and not isinstance(x, bool) for x in value
+        ):
+            fail(f"a list of {'numbers' if f.kind == 'floats' else 'integers'}")
+        if f.kind == "floats":
+            value = [float(x) for x in value]
+    elif f.kind == "table":
+        if not isinstance(value, dict) or not all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) for v in value.values()
+        ):
+            fail("a table of numbers")
+        value = {k: float(v) for k, v in value.items()}
+    if f.choices and value not in f.choices:
+        fail("one of " + ", ".join(repr(c) for c in f.choices))
+    if f.check is not None:
+        allowed = f.check(value)
+        if allowed:
+            fail(allowed)
+    return value
