@@ -12,7 +12,8 @@
 # it: that is the point) and is reused while DIR/.flexcreep-chroot-complete exists.
 #
 # Running a command: /proc, /sys, /dev (bind), /dev/pts (bind) and a fresh tmpfs on
-# /dev/shm are mounted, the host's network settings are copied in (/etc/resolv.conf, and
+# /dev/shm are mounted, the host's network settings are copied in (/etc/resolv.conf,
+# /etc/hosts, and
 # the locally added CA certificates in /usr/local/share/ca-certificates that a
 # TLS-intercepting proxy on the host's network may need; CHROOT_HOST_CAS=0 skips those),
 # and the command runs as root via
@@ -183,6 +184,9 @@ mnt "$DIR/dev/pts" --bind /dev/pts
 mnt "$DIR/dev/shm" -t tmpfs -o mode=1777,nosuid,nodev tmpfs
 rm -f "$DIR/etc/resolv.conf"
 cp -L /etc/resolv.conf "$DIR/etc/resolv.conf"
+# minbase has no /etc/hosts: without it the host name does not resolve and every MPI_Init
+# waits ~5 s for DNS.
+[ -f /etc/hosts ] && cp -L /etc/hosts "$DIR/etc/hosts"
 if [ "${CHROOT_HOST_CAS:-1}" != 0 ] && compgen -G '/usr/local/share/ca-certificates/*.crt' >/dev/null; then
     mkdir -p "$DIR/usr/local/share/ca-certificates"
     cp /usr/local/share/ca-certificates/*.crt "$DIR/usr/local/share/ca-certificates/"

@@ -17,24 +17,15 @@ import scipy.sparse.linalg as sla
 from scipy.integrate import quad
 from scipy.linalg import expm
 
-try:  # run from the repository root (python -m pytest): tests is a namespace package
-    from tests.references.beams import (
-        cantilever_tip_deflection,
-        cantilever_uniform_load_tip_deflection,
-        cowper_shear_coefficient_rectangle,
-        euler_bernoulli_cantilever_omegas,
-        euler_bernoulli_cantilever_roots,
-        timoshenko_cantilever_omegas,
-    )
-except ImportError:  # pragma: no cover - pytest put tests/ itself on sys.path
-    from references.beams import (  # type: ignore[no-redef]
-        cantilever_tip_deflection,
-        cantilever_uniform_load_tip_deflection,
-        cowper_shear_coefficient_rectangle,
-        euler_bernoulli_cantilever_omegas,
-        euler_bernoulli_cantilever_roots,
-        timoshenko_cantilever_omegas,
-    )
+# tests/conftest.py puts tests/ on sys.path (project convention).
+from references.beams import (
+    cantilever_tip_deflection,
+    cantilever_uniform_load_tip_deflection,
+    cowper_shear_coefficient_rectangle,
+    euler_bernoulli_cantilever_omegas,
+    euler_bernoulli_cantilever_roots,
+    timoshenko_cantilever_omegas,
+)
 
 # Steel, solid rectangular section b x h.
 E, NU, RHO = 210e9, 0.3, 7850.0
@@ -90,9 +81,10 @@ def test_eb_frequency_ratios_published() -> None:
 
 
 def test_eb_scaling_laws() -> None:
-    """omega scales as L^-2, sqrt(E), 1/sqrt(rho) (dimensional analysis of EI w'''' = rho A omega^2 w).
+    """omega scales as L^-2, sqrt(E), 1/sqrt(rho).
 
-    Reference: closed form omega = (beta L)^2 sqrt(EI/(rho A))/L^2.  Tolerance: 1e-13 relative.
+    Reference: dimensional analysis of EI w'''' = rho A omega^2 w, i.e. the closed form
+    omega = (beta L)^2 sqrt(EI/(rho A))/L^2.  Tolerance: 1e-13 relative.
     """
     w1 = euler_bernoulli_cantilever_omegas(E, INERTIA, RHO, AREA, 1.0, 4)
     np.testing.assert_allclose(
@@ -146,7 +138,9 @@ def test_timoshenko_eb_limit_many_modes() -> None:
     Tolerance: 1e-9 relative for modes 1..100 (high modes exercise the overflow- and
     cancellation-free determinant; a naive det of expm overflows/cancels here).
     """
-    wt = timoshenko_cantilever_omegas(E=1.0, G=1e20, kappa=1.0, rho=1.0, A=1.0, I=1e-14, L=1.0, n=100)
+    wt = timoshenko_cantilever_omegas(
+        E=1.0, G=1e20, kappa=1.0, rho=1.0, A=1.0, I=1e-14, L=1.0, n=100
+    )
     we = euler_bernoulli_cantilever_omegas(1.0, 1e-14, 1.0, 1.0, 1.0, 100)
     np.testing.assert_allclose(wt, we, rtol=1e-9)
 
@@ -197,7 +191,7 @@ def test_timoshenko_roots_of_naive_transfer_determinant(slenderness: float) -> N
         assert lo * hi < 0, (w, lo, hi)
 
 
-def _timoshenko_fe_omegas(L: float, nel: int, nmodes: int) -> np.ndarray:
+def _timoshenko_fe_omegas(L: float, nel: int, nmodes: int, shear_modulus: float = G) -> np.ndarray:
     """Independent FE model: 2-node Timoshenko elements, clamped-free, sparse eigsh.
 
     DOFs (w, psi) per node; energy 0.5 int EI psi'^2 + 0.5 int kappa G A (w' - psi)^2
@@ -209,7 +203,7 @@ def _timoshenko_fe_omegas(L: float, nel: int, nmodes: int) -> np.ndarray:
         [[0, 0, 0, 0], [0, 1, 0, -1], [0, 0, 0, 0], [0, -1, 0, 1]], dtype=float
     )
     bs = np.array([-1.0 / h, -0.5, 1.0 / h, -0.5])  # shear strain w' - psi at midpoint
-    ke = kb + KAPPA * G * AREA * h * np.outer(bs, bs)
+    ke = kb + KAPPA * shear_modulus * AREA * h * np.outer(bs, bs)
     m_lin = h / 6.0 * np.array([[2.0, 1.0], [1.0, 2.0]])
     me = np.zeros((4, 4))
     me[np.ix_([0, 2], [0, 2])] = RHO * AREA * m_lin
@@ -245,6 +239,27 @@ def test_timoshenko_against_finite_elements(slenderness: float) -> None:
     np.testing.assert_allclose(wt, (4 * fe_2000 - fe_1000) / 3, rtol=1e-8)
     if slenderness == 5.0:  # the comparison really covers the second spectrum
         assert wt[-1] > math.sqrt(KAPPA * G * AREA / (RHO * INERTIA))
+
+
+@pytest.mark.parametrize(
+    ("slenderness", "g_factor"), [(1.0, 1.0), (2.0, 0.3), (3.0, 3.0), (2.0, 10.0)]
+)
+def test_timoshenko_no_missed_modes_very_stocky(slenderness: float, g_factor: float) -> None:
+    """First 15 modes of very stocky beams, shear-soft and shear-stiff, match FE.
+
+    Reference: Richardson-extrapolated FE as in test_timoshenko_against_finite_elements,
+    with G scaled by g_factor (so the ratio of the shear and rotary-inertia effects and
+    the position of the cut-off vary).  A missed or spurious root would shift the whole
+    sorted list by one mode (a >5 % error).  Tolerance: 1e-6 relative (the O(h^4)
+    extrapolation residual at mode 15 is ~1e-8).
+    """
+    L = slenderness * H_
+    g = G * g_factor
+    n = 15
+    wt = timoshenko_cantilever_omegas(**{**_beam(slenderness), "G": g}, n=n)
+    fe_1000 = _timoshenko_fe_omegas(L, 1000, n, shear_modulus=g)
+    fe_2000 = _timoshenko_fe_omegas(L, 2000, n, shear_modulus=g)
+    np.testing.assert_allclose(wt, (4 * fe_2000 - fe_1000) / 3, rtol=1e-6)
 
 
 def test_timoshenko_input_validation() -> None:

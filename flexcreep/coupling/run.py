@@ -46,7 +46,7 @@ class RunPlan:
     t_end: float
     dt: float
     rho_inf: float
-    initial: str  # "rest" or "static_gravity"
+    initial: str  # "rest", "static_gravity" or "quasi_static"
     newton_rtol: float = 1e-10
     output_every: int = 10
     xdmf: bool = True
@@ -107,7 +107,7 @@ def run(plan: RunPlan, out: Path, comm: MPI.Comm = MPI.COMM_WORLD, progress: boo
     system = SwingingLink(reduced, bplan.motion, plan.gravity)
     integrator = GeneralizedAlpha(plan.rho_inf, plan.dt, rtol=plan.newton_rtol)
     n = reduced.n_modes
-    q0 = system.static_gravity_deflection(0.0) if plan.initial == "static_gravity" else np.zeros(n)
+    q0 = system.initial_deflection(plan.initial, 0.0)
     state = integrator.initial_state(system, 0.0, q0, np.zeros(n))
     tip = reduced.probes["tip"][: body.dim]
     series = ProbeSeries(probe_columns(body.dim))
@@ -144,7 +144,7 @@ def run(plan: RunPlan, out: Path, comm: MPI.Comm = MPI.COMM_WORLD, progress: boo
                 if progress and comm.rank == 0 and i % report_every == 0:
                     print(f"[flexcreep] {plan.name}: t = {state.t:.4g} s ({100 * i // n_steps}%)",
                           file=sys.stderr, flush=True)
-    except (RuntimeError, FloatingPointError, np.linalg.LinAlgError) as err:
+    except (RuntimeError, ArithmeticError, np.linalg.LinAlgError) as err:
         error = f"{type(err).__name__}: {err}"
     finally:
         if writer:

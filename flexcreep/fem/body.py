@@ -107,6 +107,25 @@ class FlexibleBody:
         v = ufl.TestFunction(self.V)
         return v[component] / self.tip_area * self.ds_tip
 
+    def solve_static(self, linear_form) -> fem.Function:
+        """Full finite-element solution of K u = f for a load form (clamped joint), by LU."""
+        problem = fem.petsc.LinearProblem(
+            self.stiffness_form(), linear_form, bcs=self.bcs,
+            petsc_options={"ksp_type": "preonly", "pc_type": "lu", "pc_factor_mat_solver_type": "mumps"},
+        )
+        u = problem.solve()
+        reason = problem.solver.getConvergedReason()
+        if reason <= 0:
+            raise RuntimeError(f"body {self.name!r}: static solve failed (KSP reason {reason})")
+        return u
+
+    def tip_average(self, u: fem.Function) -> np.ndarray:
+        """Mean displacement of the tip face (3 components, zero z in 2-D)."""
+        tip = np.zeros(3)
+        for a in range(self.dim):
+            tip[a] = self._scalar(u[a] / self.tip_area * self.ds_tip)
+        return tip
+
     # -- modes ---------------------------------------------------------------------------
     def compute_modes(self, n: int) -> np.ndarray:
         """Clamped-interface eigenmodes (M-normalised) by SLEPc shift-invert about 0."""

@@ -87,7 +87,14 @@ class GeneralizedAlpha:
             if _converged(R, (Mq, Cv, Kq), (qdd, v, q), self.rtol):
                 _check_finite(q, t)
                 return State(t, q, v, qdd, a)
-            qdd = qdd - np.linalg.solve(Mq + (h * gamma * c) * Cv + (h * h * beta * c) * Kq, R)
+            correction = np.linalg.solve(Mq + (h * gamma * c) * Cv + (h * h * beta * c) * Kq, R)
+            qdd = qdd - correction
+            if np.linalg.norm(correction) <= 1e-12 * np.linalg.norm(qdd):
+                # the residual sits at round-off (stiff or ill-scaled terms): the update is final
+                a = a_known + c * qdd
+                q = q_known + h * h * beta * a
+                _check_finite(q, t)
+                return State(t, q, v_known + h * gamma * a, qdd, a)
         raise NewtonDivergence(
             f"step to t = {t:g}: Newton did not converge in {self.max_iterations} iterations "
             f"(|R| = {np.linalg.norm(R):.3e}); reduce the time step"

@@ -75,7 +75,10 @@ class PrescribedAngle:
         derivatives = [theta, sympy.diff(theta, _t), sympy.diff(theta, _t, 2)]
         compiled = [sympy.lambdify(_t, expr, modules="math") for expr in derivatives]
         for expr, fn in zip(derivatives, compiled):
-            value = fn(0.0)
+            try:
+                value = float(fn(0.0))
+            except (ArithmeticError, ValueError):
+                value = math.nan
             if not math.isfinite(value):
                 raise ValueError(f"{field}: {expr} is not finite at t = 0")
         return cls(theta, *compiled)

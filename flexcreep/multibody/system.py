@@ -64,6 +64,24 @@ class SwingingLink:
         g_body = rotation_z(self.motion.angle(t)).T @ self.gravity
         return np.linalg.solve(self.body.K, self.body.C.T @ g_body)
 
+    def quasi_static_deflection(self, t: float) -> np.ndarray:
+        """η in equilibrium with every load at t (gravity, centrifugal, Euler) for η̇ = η̈ = 0.
+
+        The modal equations are linear in η for a prescribed joint: R(η) = S η + R(0)."""
+        zero = np.zeros(self.n)
+        R0, _, _, S = self.residual(t, zero, zero, zero)
+        return -np.linalg.solve(S, R0)
+
+    def initial_deflection(self, kind: str, t: float) -> np.ndarray:
+        """η(t0) for a scene's ``simulation.initial``: rest, static_gravity or quasi_static."""
+        if kind == "rest":
+            return np.zeros(self.n)
+        if kind == "static_gravity":
+            return self.static_gravity_deflection(t)
+        if kind == "quasi_static":
+            return self.quasi_static_deflection(t)
+        raise ValueError(f"simulation.initial = {kind!r}: need rest, static_gravity or quasi_static")
+
     def diagnostics(self, t, q, v, qdd) -> Diagnostics:
         frame = self.frame(t)
         g_body = frame.rotation.T @ self.gravity

@@ -9,6 +9,7 @@ is allowed.
 from __future__ import annotations
 
 import copy
+import keyword
 import math
 import tomllib
 from dataclasses import dataclass
@@ -33,6 +34,7 @@ class Field:
     check: Callable[[Any], str | None] | None = None  # returns what is allowed, or None if fine
     unit: str = ""
     bad: tuple = ()  # values the tests feed in to see the error (type errors are added)
+    allowed: str = ""  # human-readable form of `check` for docs/scenes.md (choices are listed as is)
 
     @property
     def key(self) -> str:
@@ -65,70 +67,87 @@ def all_positive(v):
     return None if all(x > 0 for x in v) else "all entries > 0"
 
 
+def parameter_names(v):
+    from flexcreep.multibody.motion import ALLOWED_FUNCTIONS
+
+    reserved = ("t", *ALLOWED_FUNCTIONS)
+    clash = [k for k in v if not k.isidentifier() or keyword.iskeyword(k) or k in reserved]
+    if clash:
+        return f"names that are identifiers other than {', '.join(reserved)} (not {clash})"
+    return None if all(math.isfinite(x) for x in v.values()) else "finite numbers"
+
+
 B = "bodies[]."
 FIELDS: tuple[Field, ...] = (
     Field("name", "str", "Scene name, used in outputs and summary.json.", "scene", bad=(3,)),
     Field("description", "str", "Free text.", ""),
     Field("gravity", "floats", "Gravity vector in the inertial frame (3 components).", [0.0, 0.0, 0.0],
-          check=lambda v: None if len(v) == 3 else "exactly 3 components", unit="m/s²",
-          bad=([0.0, -9.81],)),
+          check=lambda v: None if len(v) == 3 and all(map(math.isfinite, v))
+          else "exactly 3 finite components", unit="m/s²", bad=([0.0, -9.81],),
+          allowed="3 finite components"),
     Field("parameters", "table", "Named numbers usable in motion expressions (e.g. `A = 2.0`).", {},
-          bad=({"A": "x"},)),
+          check=parameter_names, bad=({"A": "x"},),
+          allowed="finite numbers; names not `t` nor a function"),
     Field(B + "name", "str", "Body name (outputs are named after it).", "link"),
     Field(B + "geometry.kind", "str", "`rectangle`: 2-D plane link; `box`: 3-D link.", "rectangle",
           choices=("rectangle", "box"), bad=("beam",)),
     Field(B + "geometry.length", "float", "Length along the body x axis (joint at x = 0).", REQUIRED,
-          check=positive, unit="m", bad=(0.0, -1.0)),
+          check=positive, unit="m", bad=(0.0, -1.0), allowed="> 0"),
     Field(B + "geometry.height", "float", "Height along y, in the plane of motion.", REQUIRED,
-          check=positive, unit="m", bad=(0.0,)),
+          check=positive, unit="m", bad=(0.0,), allowed="> 0"),
     Field(B + "geometry.thickness", "float", "Thickness along z (a 2-D link is a plate of it).", REQUIRED,
-          check=positive, unit="m", bad=(-0.01,)),
+          check=positive, unit="m", bad=(-0.01,), allowed="> 0"),
     Field(B + "mesh.order", "int", "Lagrange degree of the displacement field (the mesh itself is "
           "straight-sided and linear).", 2, choices=(1, 2), bad=(3,)),
     Field(B + "mesh.divisions", "ints", "Structured cells per direction (x, y[, z]); rectangles split "
           "into 2 triangles, boxes into 6 tetrahedra. One of divisions/size/file.", None,
-          check=all_positive, bad=([0, 1],)),
+          check=all_positive, bad=([0, 1],), allowed="each ≥ 1; 2 (rectangle) or 3 (box) entries"),
     Field(B + "mesh.size", "float", "Target cell size of an unstructured Gmsh mesh.", None,
-          check=positive, unit="m", bad=(0.0,)),
+          check=positive, unit="m", bad=(0.0,), allowed="> 0"),
     Field(B + "mesh.diagonal", "str", "How structured rectangles are split.", "right",
           choices=("right", "left", "alternate"), bad=("up",)),
     Field(B + "mesh.file", "str", "A `.msh` file to read instead (physical groups: cells 1, joint "
           "facets 1, tip facets 2), relative to the scene file.", None, bad=(5,)),
     Field(B + "material.E", "float", "Young's modulus.", REQUIRED, check=positive, unit="Pa",
-          bad=(0.0, -2e11)),
+          bad=(0.0, -2e11), allowed="> 0"),
     Field(B + "material.nu", "float", "Poisson's ratio.", REQUIRED,
-          check=in_range(-1.0, 0.5, lo_open=True, hi_open=True), bad=(0.5, -1.0)),
+          check=in_range(-1.0, 0.5, lo_open=True, hi_open=True), bad=(0.5, -1.0), allowed="-1 < ν < 0.5"),
     Field(B + "material.density", "float", "Mass density.", REQUIRED, check=positive, unit="kg/m³",
-          bad=(0.0,)),
+          bad=(0.0,), allowed="> 0"),
     Field(B + "material.alpha", "float", "Linear thermal expansion coefficient.", 0.0,
-          check=non_negative, unit="1/K", bad=(-1e-5,)),
+          check=non_negative, unit="1/K", bad=(-1e-5,), allowed="≥ 0"),
     Field(B + "material.stress_state", "str", "2-D links only: `plane_stress` or `plane_strain`.",
           "plane_stress", choices=("plane_stress", "plane_strain"), bad=("3d",)),
     Field(B + "tip_mass", "float", "Point mass at the tip, smeared uniformly over the tip face.", 0.0,
-          check=non_negative, unit="kg", bad=(-10.0,)),
+          check=non_negative, unit="kg", bad=(-10.0,), allowed="≥ 0"),
     Field(B + "modes.count", "int", "Clamped-interface modes kept in the modal basis.", 6,
-          check=in_range(1, 60), bad=(0, 100)),
+          check=in_range(1, 60), bad=(0, 100), allowed="1..60"),
     Field(B + "joint.type", "str", "Joint to ground: `revolute` about the inertial z axis.",
           "revolute", choices=("revolute",), bad=("prismatic",)),
     Field(B + "joint.angle", "str", "Prescribed joint angle θ(t) as an expression of t "
           "(and [parameters]); θ̇, θ̈ are derived symbolically. One of angle/rate.", None,
-          unit="rad", bad=("t +", "foo*t")),
+          unit="rad", bad=("t +", "foo*t"), allowed="expression of t"),
     Field(B + "joint.rate", "str", "Prescribed joint rate θ̇(t) as an expression; θ is its "
-          "integral from `angle0`.", None, unit="rad/s", bad=("cos(",)),
+          "integral from `angle0`.", None, unit="rad/s", bad=("cos(",), allowed="expression of t"),
     Field(B + "joint.angle0", "float", "θ(0) when `rate` is given.", 0.0, unit="rad",
-          check=lambda v: None if math.isfinite(v) else "a finite value", bad=(math.inf,)),
+          check=lambda v: None if math.isfinite(v) else "a finite value", bad=(math.inf,), allowed="finite"),
     Field("simulation.t_end", "float", "End time of the dynamic phase.", 0.2, check=positive,
-          unit="s", bad=(0.0, -1.0)),
-    Field("simulation.dt", "float", "Time step (fixed).", 1.0e-4, check=positive, unit="s", bad=(0.0,)),
+          unit="s", bad=(0.0, -1.0), allowed="> 0"),
+    Field("simulation.dt", "float", "Time step (fixed).", 1.0e-4, check=positive, unit="s", bad=(0.0,),
+          allowed="> 0, ≤ t_end"),
     Field("simulation.rho_inf", "float", "Generalized-α spectral radius at infinite frequency "
-          "(1: no numerical damping, 0: maximal).", 0.9, check=in_range(0.0, 1.0), bad=(1.5, -0.1)),
-    Field("simulation.initial", "str", "Initial elastic state: `rest` (zero deformation and rates) "
-          "or `static_gravity` (the static deflection under gravity at θ(0), zero rates).", "rest",
-          choices=("rest", "static_gravity"), bad=("moving",)),
+          "(1: no numerical damping, 0: maximal).", 0.9, check=in_range(0.0, 1.0), bad=(1.5, -0.1),
+          allowed="0 ≤ ρ∞ ≤ 1"),
+    Field("simulation.initial", "str", "Initial elastic state, all with zero elastic rates: `rest` "
+          "(zero deformation: the link starts rotating rigidly), `static_gravity` (the static "
+          "deflection under gravity at θ(0), the paper's simulation 2) or `quasi_static` (equilibrium "
+          "with every load at t = 0: gravity, centrifugal and Euler; no start-up transient).", "rest",
+          choices=("rest", "static_gravity", "quasi_static"), bad=("moving",)),
     Field("simulation.newton_rtol", "float", "Relative residual tolerance of the Newton iterations.",
-          1e-10, check=in_range(0.0, 1e-3, lo_open=True), bad=(0.0, 0.1)),
+          1e-10, check=in_range(0.0, 1e-3, lo_open=True), bad=(0.0, 0.1),
+          allowed="0 < rtol ≤ 1e-3"),
     Field("output.every", "int", "Write XDMF every this many steps (probes are recorded every step).",
-          10, check=in_range(1, 10**9), bad=(0,)),
+          10, check=in_range(1, 10**9), bad=(0,), allowed="1..10⁹"),
     Field("output.xdmf", "bool", "Write XDMF time series per body.", True, bad=("yes",)),
     Field("output.plots", "bool", "Write PNG plots of the probe series.", True, bad=(1,)),
 )
@@ -165,13 +184,19 @@ def apply_override(raw: dict, item: str) -> None:
         value = text  # a bare string such as an expression
     node = raw
     parts = key.strip().split(".")
-    for part in parts[:-1]:
+    for depth, part in enumerate(parts[:-1]):
         if isinstance(node, list):
             if not part.isdigit() or int(part) >= len(node):
                 raise SceneError(f"--set {item!r}: {part!r} is not an index of the list (0..{len(node) - 1})")
             node = node[int(part)]
         else:
             node = node.setdefault(part, {})
+        where = ".".join(parts[: depth + 1])
+        if isinstance(node, list) and depth == len(parts) - 2:
+            raise SceneError(f"--set {item!r}: {where!r} is an array; set it whole ({where}=[...]) "
+                             f"or a field of one of its tables ({where}.0.KEY=...)")
+        if not isinstance(node, (dict, list)):
+            raise SceneError(f"--set {item!r}: {where!r} is a {type(node).__name__}, not a table")
     node[parts[-1]] = value
 
 
@@ -195,8 +220,12 @@ def validate(raw: dict, base: Path = Path(".")) -> dict:
         try:
             PrescribedAngle.from_scene(angle=joint["angle"], rate=joint["rate"], angle0=joint["angle0"],
                                        parameters=scene["parameters"], field=f"bodies[{i}].joint")
-        except ValueError as err:
-            raise SceneError(str(err)) from None
+        except Exception as err:  # sympy/math raise many kinds; name the field if they did not
+            message = str(err)
+            if not message.startswith(f"bodies[{i}].joint"):
+                key = "angle" if joint["angle"] is not None else "rate"
+                message = f"bodies[{i}].joint.{key} = {joint[key]!r} cannot be evaluated: {message}"
+            raise SceneError(message) from None
     return scene
 
 
@@ -234,6 +263,8 @@ def _validate_tree(raw: dict, prefix: str, label: str | None = None) -> dict:
     out: dict = {}
     flat = _flatten(raw, known_sections, label)
     for key in flat:
+        if key in known_sections:
+            raise SceneError(f"{label}{key} = {flat[key]!r} is not allowed: need a table")
         if key not in known_keys:
             allowed = sorted(k for k in known_keys | known_sections if _section(k) == _section(key))
             raise SceneError(f"{label}{key}: unknown field (allowed here: {', '.join(allowed)})")

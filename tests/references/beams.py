@@ -16,6 +16,7 @@ All beams are clamped at ``x = 0`` and free at ``x = L``.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 from scipy.linalg import expm
@@ -214,7 +215,7 @@ def _timoshenko_det(Omega: float, r: float, s: float) -> float:
 
 
 def _scan_roots(
-    f, r: float, s: float, n: int, points_per_pi: int = 48
+    f: Callable[[float], float], r: float, s: float, n: int, points_per_pi: int = 48
 ) -> list[float]:
     """First ``n`` sign changes of ``f(Omega)``, Omega > 0, refined with brentq.
 

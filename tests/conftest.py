@@ -1,0 +1,6 @@
+"""Shared test set-up: tests import helpers as ``from references.beams import ...``."""
+
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).parent))

@@ -1,0 +1,122 @@
+"""Kane's floating-frame terms against direct point-mass kinematics (mesh-free).
+
+A "body" of a few point masses with an arbitrary modal basis has exactly computable
+invariants. Its absolute accelerations are obtained independently, by differentiating
+the inertial positions r_i(t) = A(θ(t)) (X_i + Φ_i η(t)) with finite differences along
+a smooth trajectory; Kane's equations, the joint loads and the kinetic energy must then
+agree with the closed-form expressions of ModalBodyTerms.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from flexcreep.multibody.floating_frame import FrameMotion, ModalBodyTerms
+from flexcreep.multibody.reduced_body import ReducedBody
+from flexcreep.multibody.system import rotation_z
+
+rng = np.random.default_rng(7)
+N_POINTS, N_MODES = 5, 3
+masses = rng.uniform(0.5, 2.0, N_POINTS)
+X = rng.uniform(-1, 1, (N_POINTS, 3))
+PHI = rng.normal(size=(N_POINTS, 3, N_MODES))  # Φ_i: (3, n) at each point
+K = np.diag([10.0, 40.0, 90.0])
+GRAVITY = np.array([0.3, -9.81, 0.5])
+
+
+def point_mass_body() -> ReducedBody:
+    m = masses
+    return ReducedBody(
+        name="points",
+        mass=m.sum(),
+        S=np.einsum("i,ia->a", m, X),
+        J=np.einsum("i,ia,ib->ab", m, X, X),
+        C=np.einsum("i,iak->ak", m, PHI),
+        D=np.einsum("i,ia,ibk->abk", m, X, PHI),
+        E=np.einsum("i,iak,ibl->abkl", m, PHI, PHI),
+        K=K,
+        omegas=np.sqrt(np.diag(K)),
+    )
+
+
+def theta(t):
+    return 0.7 * np.sin(2.0 * t) + 0.3 * t**2
+
+
+def eta(t):
+    return np.array([0.1 * np.cos(3 * t), 0.05 * np.sin(5 * t), 0.02 * t**2])
+
+
+def positions(t):
+    A = rotation_z(theta(t))
+    return np.einsum("ab,ib->ia", A, X + PHI @ eta(t))
+
+
+def derivative(f, t, order, h=1e-3):
+    if order == 1:
+        return (f(t + h) - f(t - h)) / (2 * h)
+    return (f(t + h) - 2 * f(t) + f(t - h)) / h**2
+
+
+def frame_at(t) -> FrameMotion:
+    z = np.array([0.0, 0.0, 1.0])
+    return FrameMotion(rotation_z(theta(t)), derivative(theta, t, 1) * z, derivative(theta, t, 2) * z,
+                       np.zeros(3))
+
+
+T = 0.4
+
+
+def test_modal_equations_match_point_mass_kinematics():
+    """Σ m_i Φ_iᵀ (Aᵀ r̈_i − g_B) + K η equals the closed-form residual (FD of r: 1e-5 rel)."""
+    terms = ModalBodyTerms(point_mass_body())
+    frame = frame_at(T)
+    g_body = frame.rotation.T @ GRAVITY
+    accel = np.einsum("ba,ib->ia", frame.rotation, derivative(positions, T, 2))  # body components
+    direct = np.einsum("i,iak,ia->k", masses, PHI, accel - g_body) + K @ eta(T)
+    R, *_ = terms.elastic_equation(frame, g_body, eta(T), derivative(eta, T, 1), derivative(eta, T, 2))
+    np.testing.assert_allclose(R, direct, rtol=1e-5, atol=1e-5 * np.abs(direct).max())
+
+
+def test_joint_loads_match_point_mass_momentum():
+    """Joint force Σ m (r̈ − g) and moment Σ m w × (a − g) about the joint (FD: 1e-5 rel)."""
+    terms = ModalBodyTerms(point_mass_body())
+    frame = frame_at(T)
+    g_body = frame.rotation.T @ GRAVITY
+    accel = np.einsum("ba,ib->ia", frame.rotation, derivative(positions, T, 2)) - g_body
+    w = X + PHI @ eta(T)
+    force = np.einsum("i,ia->a", masses, accel)
+    moment = np.einsum("i,ia->a", masses, np.cross(w, accel))
+    loads = terms.joint_loads(frame, g_body, eta(T), derivative(eta, T, 1), derivative(eta, T, 2))
+    np.testing.assert_allclose(loads.force, force, rtol=1e-5, atol=1e-5 * np.abs(force).max())
+    np.testing.assert_allclose(loads.moment, moment, rtol=1e-5, atol=1e-5 * np.abs(moment).max())
+
+
+def test_energies_match_point_masses():
+    """Kinetic ½Σ m |ṙ|² (FD: 1e-6 rel), strain ½ηᵀKη and gravity −Σ m g·r (exact)."""
+    terms = ModalBodyTerms(point_mass_body())
+    frame = frame_at(T)
+    v = derivative(positions, T, 1)
+    kinetic = 0.5 * np.einsum("i,ia,ia->", masses, v, v)
+    assert terms.kinetic_energy(frame, eta(T), derivative(eta, T, 1)) == pytest.approx(kinetic, rel=1e-6)
+    gravity = -np.einsum("i,ia,a->", masses, positions(T), GRAVITY)
+    assert terms.gravity_energy(frame, GRAVITY, eta(T)) == pytest.approx(gravity, rel=1e-12)
+
+
+def test_jacobians_are_the_residual_derivatives():
+    """∂R/∂η̈, ∂R/∂η̇, ∂R/∂η against central finite differences (1e-7 relative)."""
+    terms = ModalBodyTerms(point_mass_body())
+    frame = frame_at(T)
+    g_body = frame.rotation.T @ GRAVITY
+    args = [eta(T), derivative(eta, T, 1), derivative(eta, T, 2)]
+    _, Mq, Cv, Kq = terms.elastic_equation(frame, g_body, *args)
+    for slot, jacobian in ((2, Mq), (1, Cv), (0, Kq)):
+        fd = np.zeros_like(jacobian)
+        for k in range(N_MODES):
+            plus, minus = [a.copy() for a in args], [a.copy() for a in args]
+            plus[slot][k] += 1e-6
+            minus[slot][k] -= 1e-6
+            fd[:, k] = (terms.elastic_equation(frame, g_body, *plus)[0]
+                        - terms.elastic_equation(frame, g_body, *minus)[0]) / 2e-6
+        np.testing.assert_allclose(jacobian, fd, rtol=1e-7, atol=1e-7 * np.abs(jacobian).max())
