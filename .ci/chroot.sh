@@ -12,11 +12,10 @@
 # it: that is the point) and is reused while DIR/.flexcreep-chroot-complete exists.
 #
 # Running a command: /proc, /sys, /dev (bind), /dev/pts (bind) and a fresh tmpfs on
-# /dev/shm are mounted, the host's network settings are copied in (/etc/resolv.conf,
-# /etc/hosts, and
-# the locally added CA certificates in /usr/local/share/ca-certificates that a
-# TLS-intercepting proxy on the host's network may need; CHROOT_HOST_CAS=0 skips those),
-# and the command runs as root via
+# /dev/shm are mounted; the host's network settings are copied in (/etc/resolv.conf,
+# /etc/hosts, and the locally added CA certificates in /usr/local/share/ca-certificates
+# that a TLS-intercepting proxy on the host's network may need; CHROOT_HOST_CAS=0 skips
+# those); and the command runs as root via
 # `chroot DIR /bin/bash -lc CMD` with a clean environment (HOME=/root, standard PATH,
 # LANG=C.UTF-8, plus CI and FLEXCREEP_* if set) and no stdin, like CI.  A single CMD
 # argument is a bash script; several arguments are quoted and run as one command.

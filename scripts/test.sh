@@ -18,7 +18,7 @@ fi
 VPY="$ROOT/.venv/bin/python"
 status=0
 
-echo "==================== flexcreep tests: serial tier (pytest -q tests $*) ===================="
+echo "==================== flexcreep tests: serial tier (pytest -q tests${*:+ $*}) ===================="
 set +e
 "$VPY" -m pytest -q tests "$@"
 rc=$?
@@ -30,6 +30,8 @@ case "$rc" in
 esac
 
 echo "==================== flexcreep tests: MPI tier (mpirun -n 2 pytest -q -m mpi tests) ===================="
+# mpirun gives the ranks a pty, so pytest would colour its output even in a CI log.
+if [ -t 1 ]; then color=yes; else color=no; fi
 logdir="$(mktemp -d "${TMPDIR:-/tmp}/flexcreep-mpi.XXXXXX")"
 trap 'rm -rf "$logdir"' EXIT
 set +e
@@ -40,7 +42,7 @@ timeout --foreground --kill-after=30 "${FLEXCREEP_MPI_TIMEOUT:-1800}" \
     bash -c 'r="${OMPI_COMM_WORLD_RANK:-${PMI_RANK:-0}}"
              if [ "$r" != 0 ]; then exec >"$0/rank$r.log" 2>&1; fi
              exec "$@"' "$logdir" \
-    "$VPY" -m pytest -q -m mpi -p no:cacheprovider tests </dev/null
+    "$VPY" -m pytest -q -m mpi -p no:cacheprovider --color="$color" tests </dev/null
 rc=$?
 set -e
 case "$rc" in

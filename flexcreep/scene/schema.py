@@ -174,7 +174,9 @@ def load(path: str | Path | None = None, overrides: list[str] = ()) -> dict:
 
 
 def apply_override(raw: dict, item: str) -> None:
-    """``simulation.dt=1e-4`` or ``bodies.0.modes.count=8``: the value is parsed as TOML."""
+    """``simulation.dt=1e-4`` or ``bodies.0.modes.count=8``: the value is parsed as TOML
+    (a bare word is taken as a string); an empty value (``bodies.0.joint.rate=``) removes
+    the field, so its default applies."""
     if "=" not in item:
         raise SceneError(f"--set {item!r}: expected KEY=VALUE, e.g. simulation.dt=1e-4")
     key, text = item.split("=", 1)
@@ -197,7 +199,10 @@ def apply_override(raw: dict, item: str) -> None:
                              f"or a field of one of its tables ({where}.0.KEY=...)")
         if not isinstance(node, (dict, list)):
             raise SceneError(f"--set {item!r}: {where!r} is a {type(node).__name__}, not a table")
-    node[parts[-1]] = value
+    if text.strip():
+        node[parts[-1]] = value
+    else:
+        node.pop(parts[-1], None)
 
 
 def validate(raw: dict, base: Path = Path(".")) -> dict:

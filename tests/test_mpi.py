@@ -1,0 +1,56 @@
+"""Serial against 2 MPI ranks, through the command line (`mpirun -n 2 flexcreep ...`)."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from flexcreep.io.probes import read_csv
+
+ROOT = Path(__file__).parents[1]
+SHORT = ["--set", "simulation.t_end=0.05", "--set", "output.every=100"]
+pytestmark = pytest.mark.skipif(shutil.which("mpirun") is None, reason="mpirun not installed")
+
+
+def flexcreep(*args, ranks=1):
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "OMPI_ALLOW_RUN_AS_ROOT": "1",
+           "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1", "OMPI_MCA_rmaps_base_oversubscribe": "1"}
+    cmd = [sys.executable, "-m", "flexcreep.cli", *args]
+    if ranks > 1:
+        cmd = ["mpirun", "-n", str(ranks), *cmd]
+    result = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=600)
+    assert result.returncode == 0, result.stderr[-3000:]
+    return result.stdout
+
+
+def test_two_ranks_give_the_serial_probe_series(tmp_path):
+    """Default scene, 0.05 s: every probe column on 2 ranks equals the serial one to 1e-8 of its
+    peak, and both runs write the same set of files."""
+    flexcreep("run", "--out", str(tmp_path / "serial"), "--quiet", *SHORT)
+    flexcreep("run", "--out", str(tmp_path / "mpi"), "--quiet", *SHORT, ranks=2)
+    header, serial = read_csv(tmp_path / "serial" / "probes.csv")
+    header2, parallel = read_csv(tmp_path / "mpi" / "probes.csv")
+    assert header == header2 and serial.shape == parallel.shape
+    scale = np.maximum(np.abs(serial).max(axis=0), 1e-300)
+    deviation = (np.abs(serial - parallel) / scale).max(axis=0)
+    print(dict(zip(header, deviation)))
+    assert deviation.max() < 1e-8
+    assert {p.name for p in (tmp_path / "serial").iterdir()} == {p.name for p in (tmp_path / "mpi").iterdir()}
+    summary = json.loads((tmp_path / "mpi" / "summary.json").read_text())
+    assert summary["mpi_ranks"] == 2 and summary["status"] == "ok"
+
+
+def test_two_ranks_give_the_serial_frequencies():
+    """`flexcreep modes --json`: the frequencies on 2 ranks equal the serial ones to 1e-9."""
+    serial = json.loads(flexcreep("modes", "--json"))
+    parallel = json.loads(flexcreep("modes", "--json", ranks=2))
+    f1, f2 = (np.array(x["link"]["frequencies_hz"]) for x in (serial, parallel))
+    assert serial["link"]["count"] == 6 == parallel["link"]["count"]
+    np.testing.assert_allclose(f2, f1, rtol=1e-9)
