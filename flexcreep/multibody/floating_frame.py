@@ -29,12 +29,6 @@ import numpy as np
 
 from flexcreep.multibody.reduced_body import ReducedBody
 
-_LEVI_CIVITA = np.zeros((3, 3, 3))
-for _i, _j, _k in ((0, 1, 2), (1, 2, 0), (2, 0, 1)):
-    _LEVI_CIVITA[_i, _j, _k] = 1.0
-    _LEVI_CIVITA[_i, _k, _j] = -1.0
-
-
 def skew(w: np.ndarray) -> np.ndarray:
     """w̃ with w̃ x = w × x."""
     return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
@@ -68,6 +62,7 @@ class ModalBodyTerms:
         self.C = body.C
         self._E9 = body.E.reshape(9, n * n)  # E[a,b] flattened for Σ_ab Ω_ab E[a,b]
         self._Dt9 = body.D.transpose(1, 0, 2).reshape(9, n)  # D[b,a,:] at (a,b)
+        self._E_T = np.ascontiguousarray(body.E.transpose(0, 1, 3, 2))  # [a,b,k,l] = E[a,b,l,k]
 
     def contract(self, Omega: np.ndarray) -> np.ndarray:
         """Σ_ab Ω_ab E[a,b]  (n × n)."""
@@ -84,41 +79,35 @@ class ModalBodyTerms:
         return residual, self.M, G2, stiff
 
     # -- diagnostics (not on the Newton path) ----------------------------------------------
-    def joint_loads(self, frame: FrameMotion, g_body, eta, deta, ddeta) -> JointLoads:
+    def deformed_moments(self, eta):
+        """∫w dm, ∫w_a Φ_bk dm and ∫w⊗w dm of the deformed body (w = X + Φη)."""
+        b = self.body
+        E_eta = self._E_T @ eta  # Σ_l E[a,b,l,k] η_l  (3, 3, n)
+        first = b.S + b.C @ eta
+        Wd = b.D + E_eta
+        D_eta = b.D @ eta
+        Jw = b.J + D_eta + D_eta.T + E_eta @ eta
+        return first, Wd, Jw
+
+    def joint_loads(self, frame: FrameMotion, g_body, eta, deta, ddeta, moments=None) -> JointLoads:
         """Force and moment the joint exerts on the body: ∫(a − g) dm and ∫ w × (a − g) dm."""
         b = self.body
-        E = b.E
+        first, Wd, Jw = moments or self.deformed_moments(eta)
         w_tilde = skew(frame.omega)
         Omega2 = skew(frame.alpha) + w_tilde @ w_tilde
-        first = b.S + b.C @ eta  # ∫ w dm
-        Wd = b.D + np.einsum("ablk,l->abk", E, eta)  # ∫ w_a Φ_bk dm
-        Jw = self.second_moment(eta)
         rel = frame.a_origin - g_body
         force = b.C @ ddeta + 2.0 * w_tilde @ (b.C @ deta) + Omega2 @ first + b.mass * rel
         # Q_ab = ∫ w_a (a − g)_b dm
-        Q = (
-            Wd @ ddeta
-            + 2.0 * (Wd @ deta) @ w_tilde.T
-            + Jw @ Omega2.T
-            + np.outer(first, rel)
-        )
-        moment = np.einsum("iab,ab->i", _LEVI_CIVITA, Q)
+        Q = Wd @ ddeta + 2.0 * (Wd @ deta) @ w_tilde.T + Jw @ Omega2.T + np.outer(first, rel)
+        moment = np.array([Q[1, 2] - Q[2, 1], Q[2, 0] - Q[0, 2], Q[0, 1] - Q[1, 0]])
         return JointLoads(force, moment)
 
-    def second_moment(self, eta) -> np.ndarray:
-        """∫ w ⊗ w dm of the deformed body."""
-        b = self.body
-        Dη = b.D @ eta
-        return b.J + Dη + Dη.T + np.einsum("abkl,k,l->ab", b.E, eta, eta)
-
-    def kinetic_energy(self, frame: FrameMotion, eta, deta) -> float:
+    def kinetic_energy(self, frame: FrameMotion, eta, deta, moments=None) -> float:
         """½ ∫ |ω × w + u̇|² dm (the joint origin is fixed in this slice: v_O = 0)."""
-        b = self.body
+        _, Wd, Jw = moments or self.deformed_moments(eta)
         w_tilde = skew(frame.omega)
-        Jw = self.second_moment(eta)
-        Wd = b.D + np.einsum("ablk,l->abk", b.E, eta)
-        rot = np.einsum("ab,ac,bc->", w_tilde, w_tilde, Jw)
-        cross = 2.0 * np.einsum("ab,ba->", w_tilde, Wd @ deta)
+        rot = np.sum((w_tilde.T @ w_tilde) * Jw)  # Σ ω̃_ab ω̃_ac Jw[b,c]
+        cross = 2.0 * np.sum(w_tilde * (Wd @ deta).T)  # 2 Σ ω̃_ab ∫ w_b (Φη̇)_a
         return 0.5 * (rot + cross + deta @ self.M @ deta)
 
     def strain_energy(self, eta) -> float:

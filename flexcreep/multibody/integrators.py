@@ -16,6 +16,7 @@ annihilates the highest frequencies in one step.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -60,54 +61,56 @@ class GeneralizedAlpha:
 
     def initial_state(self, system: SecondOrderSystem, t: float, q: np.ndarray, v: np.ndarray) -> State:
         """Consistent initial acceleration: solve R(t, q, v, q̈) = 0 for q̈."""
-        qdd = np.zeros_like(q)
-        for _ in range(self.max_iterations):
-            R, Mq, Cv, Kq = system.residual(t, q, v, qdd)
-            if _converged(R, (Mq, Cv, Kq), (qdd, v, q), self.rtol):
-                _check_finite(qdd, t)
-                return State(t, q.copy(), v.copy(), qdd, qdd.copy())
-            qdd = qdd - np.linalg.solve(Mq, R)
-        raise NewtonDivergence(f"initial acceleration at t = {t:g}: Newton did not converge")
+        qdd = self._newton(system, t, lambda qdd: (q, v), lambda Mq, Cv, Kq: Mq, np.zeros_like(q))
+        return State(t, q.copy(), v.copy(), qdd, qdd.copy())
 
     def step(self, system: SecondOrderSystem, s: State) -> State:
         """One step from s to t + dt; raises NewtonDivergence (s is left untouched)."""
         h, am, af, beta, gamma = self.dt, self.alpha_m, self.alpha_f, self.beta, self.gamma
-        t = s.t + h
-        # Predicted parts (independent of q̈_{n+1}) and the sensitivities to q̈_{n+1}.
+        # Known parts of a, q, q̇ at t + h, and their sensitivities to q̈_{n+1}.
         c = (1 - af) / (1 - am)
         a_known = (af * s.qdd - am * s.a) / (1 - am)
         q_known = s.q + h * s.v + h * h * (0.5 - beta) * s.a
         v_known = s.v + h * (1 - gamma) * s.a
-        qdd = s.qdd.copy()
-        for _ in range(self.max_iterations):
+        dq, dv = h * h * beta * c, h * gamma * c
+
+        def states(qdd):
             a = a_known + c * qdd
-            q = q_known + h * h * beta * a
-            v = v_known + h * gamma * a
+            return q_known + (h * h * beta) * a, v_known + (h * gamma) * a
+
+        qdd = self._newton(system, s.t + h, states, lambda Mq, Cv, Kq: Mq + dv * Cv + dq * Kq, s.qdd)
+        q, v = states(qdd)
+        return State(s.t + h, q, v, qdd, a_known + c * qdd)
+
+    def _newton(self, system, t, states, iteration_matrix, qdd):
+        """Solve R(t, q(q̈), q̇(q̈), q̈) = 0 for q̈ (q, q̇ affine in q̈, given by ``states``).
+
+        Converged when |R| ≤ rtol × (|R₀| + |M q̈| + |C q̇| + |K q|) at the first iterate, or
+        when a correction no longer changes q̈ (the residual is at round-off)."""
+        tolerance = None
+        qdd = qdd.copy()
+        for _ in range(self.max_iterations):
+            q, v = states(qdd)
             R, Mq, Cv, Kq = system.residual(t, q, v, qdd)
-            if _converged(R, (Mq, Cv, Kq), (qdd, v, q), self.rtol):
-                _check_finite(q, t)
-                return State(t, q, v, qdd, a)
-            correction = np.linalg.solve(Mq + (h * gamma * c) * Cv + (h * h * beta * c) * Kq, R)
+            norm = math.sqrt(R @ R)
+            if not math.isfinite(norm):
+                raise FloatingPointError(f"t = {t:g}: the residual is not finite (NaN/inf in the equations)")
+            if tolerance is None:
+                tolerance = self.rtol * (norm + _norm(Mq @ qdd) + _norm(Cv @ v) + _norm(Kq @ q)) + 1e-300
+            if norm <= tolerance:
+                return qdd
+            correction = np.linalg.solve(iteration_matrix(Mq, Cv, Kq), R)
             qdd = qdd - correction
-            if np.linalg.norm(correction) <= 1e-12 * np.linalg.norm(qdd):
-                # the residual sits at round-off (stiff or ill-scaled terms): the update is final
-                a = a_known + c * qdd
-                q = q_known + h * h * beta * a
-                _check_finite(q, t)
-                return State(t, q, v_known + h * gamma * a, qdd, a)
+            if _norm(correction) <= 1e-13 * _norm(qdd):
+                return qdd
         raise NewtonDivergence(
             f"step to t = {t:g}: Newton did not converge in {self.max_iterations} iterations "
-            f"(|R| = {np.linalg.norm(R):.3e}); reduce the time step"
+            f"(|R| = {norm:.3e} > {tolerance:.3e}); reduce the time step"
         )
 
 
-def _converged(R, jacobians, states, rtol) -> bool:
-    """|R| small against the inertia, damping and stiffness terms it balances."""
-    norm = np.linalg.norm(R)
-    if not np.isfinite(norm):
-        raise FloatingPointError("the residual is not finite (NaN/inf in the equations of motion)")
-    scale = sum(np.linalg.norm(J @ x) for J, x in zip(jacobians, states))
-    return norm <= rtol * scale or norm <= 1e-14 * np.linalg.norm(np.diag(jacobians[0]))
+def _norm(x) -> float:
+    return math.sqrt(x @ x)
 
 
 def _check_finite(x, t) -> None:

@@ -24,7 +24,12 @@ def parse_time_expression(text: str, parameters: dict[str, float], field: str) -
     names = {name: getattr(sympy, name) for name in ALLOWED_FUNCTIONS}
     symbols = {name: sympy.Symbol(name, real=True) for name in parameters}
     try:
-        expr = parse_expr(text, local_dict={**names, **symbols, "t": _t}, transformations=standard_transformations)
+        # Only numbers, symbols and the allowed functions exist in the namespace: any other
+        # name (E, I, S, ...) becomes a plain symbol and is reported as unknown below.
+        namespace = {"Integer": sympy.Integer, "Float": sympy.Float, "Rational": sympy.Rational,
+                     "Symbol": sympy.Symbol}
+        expr = parse_expr(text, local_dict={**names, **symbols, "t": _t}, global_dict=namespace,
+                          transformations=standard_transformations)
     except Exception as err:  # sympy raises many kinds; the user needs the field and the text
         raise ValueError(f"{field} = {text!r} is not a valid expression: {err}") from None
     if not isinstance(expr, sympy.Expr):

@@ -120,3 +120,19 @@ def test_jacobians_are_the_residual_derivatives():
             fd[:, k] = (terms.elastic_equation(frame, g_body, *plus)[0]
                         - terms.elastic_equation(frame, g_body, *minus)[0]) / 2e-6
         np.testing.assert_allclose(jacobian, fd, rtol=1e-7, atol=1e-7 * np.abs(jacobian).max())
+
+
+def test_swinging_link_specialisation_equals_general_terms():
+    """SwingingLink's precomputed unit-rate matrices give the general floating-frame residual
+    and Jacobians for a revolute joint about z (1e-12 relative)."""
+    from flexcreep.multibody.motion import PrescribedAngle
+    from flexcreep.multibody.system import SwingingLink
+
+    body = point_mass_body()
+    link = SwingingLink(body, PrescribedAngle.from_scene(angle="0.7*sin(2*t) + 0.3*t**2"), GRAVITY)
+    frame = link.frame(T)
+    args = (eta(T), derivative(eta, T, 1), derivative(eta, T, 2))
+    general = ModalBodyTerms(body).elastic_equation(frame, frame.rotation.T @ GRAVITY, *args)
+    special = link.residual(T, *args)
+    for g, s in zip(general, special):
+        np.testing.assert_allclose(s, g, rtol=1e-12, atol=1e-12 * np.abs(g).max())
