@@ -124,6 +124,20 @@ def test_joint_work_equals_energy_change(tmp_path):
     assert 3.0 < mismatch[0] / mismatch[1] < 5.0
 
 
+def test_two_seconds_of_the_paper_arm_balance_energy(tmp_path):
+    """The paper's arm over 2 s (1.6 periods of θ = A sin ωt, ω = 5 rad/s),
+    ρ∞ = 1: the run completes and the joint work equals the energy change to 1e-4 of the
+    work's peak (second-order integration error at h = 5e-5 s)."""
+    _, summary, s = run_scene(tmp_path, "simulation.rho_inf=1.0", "simulation.dt=5e-5",
+                              "simulation.t_end=2.0")
+    assert summary["status"] == "ok" and summary["steps"] == 40000
+    balance = s["joint_work"] - (s["energy_total"] - s["energy_total"][0])
+    mismatch = np.abs(balance).max() / np.abs(s["joint_work"]).max()
+    print(f"2 s run: max |tip_uy| = {np.abs(s['tip_uy']).max():.4e} m, work-energy mismatch {mismatch:.2e}")
+    assert mismatch < 1e-4
+
+
+@pytest.mark.filterwarnings("ignore:overflow encountered")
 def test_failed_run_keeps_last_good_state(tmp_path):
     """An angle that overflows at t ≈ 0.16 s stops the run with RunFailed; probes.csv and
     summary.json hold every step up to the last good one."""

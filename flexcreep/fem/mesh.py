@@ -121,7 +121,7 @@ def _write_msh(geometry: LinkGeometry, spec: MeshSpec, path: Path) -> None:
 
 def _tag_faces(gmsh, dim: int, length: float) -> None:
     """Physical groups for the cells, the joint face (x = 0) and the tip face (x = length)."""
-    eps = 1e-9 * max(length, 1.0)
+    eps = 1e-5 * length  # OpenCASCADE pads bounding boxes by its tolerance (~1e-7)
     joint, tip = [], []
     for _, tag in gmsh.model.getEntities(dim - 1):
         x0, _, _, x1, _, _ = gmsh.model.getBoundingBox(dim - 1, tag)

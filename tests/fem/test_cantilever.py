@@ -88,3 +88,19 @@ def test_paper_mesh_frequency_error_is_reported():
         print(f"  {label:14s}: {omega[label] / (2 * math.pi):9.4f} Hz, error {100 * err:+.2f} %")
     assert all(err > -1e-9 for err in errors.values())
     assert errors["paper P1 10x1"] > errors["P1 20x2"] > errors["P2 10x1"]
+
+
+@pytest.mark.mpi
+def test_box_link_bends_in_both_planes_like_timoshenko():
+    """3-D tetrahedral box (L = 1, h = 0.1, t = 0.04), P2: the first bending ω about each
+    cross-section axis within 1 % of Timoshenko with that axis' inertia (h t³/12, t h³/12)."""
+    L, h, t = 1.0, 0.1, 0.04
+    body = make_body(L, h, t, divisions=(30, 3, 2), degree=2, kind="box")
+    reduced = body.reduce(4)
+    tip = reduced.probes["tip"]
+    kappa = cowper_shear_coefficient_rectangle(NU)
+    for axis, inertia in ((2, h * t**3 / 12), (1, t * h**3 / 12)):  # z bending, then y bending
+        omega = reduced.omegas[np.argmax(np.abs(tip[axis]) > np.abs(tip[0]) + np.abs(tip[3 - axis]))]
+        reference = timoshenko_cantilever_omegas(E, G, kappa, RHO, h * t, inertia, L, 1)[0]
+        print(f"box bending along {'xyz'[axis]}: {omega / reference - 1:+.4%}")
+        assert omega == pytest.approx(reference, rel=0.01)
