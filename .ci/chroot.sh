@@ -122,7 +122,7 @@ if [ ! -f "$STAMP" ]; then
             || die "could not install debootstrap"
     fi
     if [ -n "$(ls -A "$DIR")" ]; then
-        say "$DIR has an unfinished chroot: removing it"
+        say "$DIR holds no completed chroot (unfinished, or --rebuild): removing its contents"
         rm -rf --one-file-system "$DIR"
         mkdir -p "$DIR"
     fi

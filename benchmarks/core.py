@@ -360,7 +360,8 @@ def plot_work_precision(wp: dict, path: Path) -> None:
         rows = wp[key]["rows"]
         x = [r["wall_seconds"]["total"] for r in rows]
         y = [max(r["error_tip_uy"], floor) for r in rows]
-        ax.loglog(x, y, marker=marker, color=color, linestyle="-", label=f"{name}; ref {wp[key]['reference']['label']}")
+        ref = wp[key]["reference"]["label"].removesuffix(" (ref)")
+        ax.loglog(x, y, marker=marker, color=color, linestyle="-", label=f"{name}; ref {ref}")
         for xi, yi, r in zip(x, y, rows):
             ax.annotate(r["label"], (xi, yi), textcoords="offset points", xytext=(5, 4), fontsize=7, color=color)
     ax.set_xlabel("wall time of run(), total [s]")
