@@ -362,8 +362,10 @@ def plot_work_precision(wp: dict, path: Path) -> None:
         y = [max(r["error_tip_uy"], floor) for r in rows]
         ref = wp[key]["reference"]["label"].removesuffix(" (ref)")
         ax.loglog(x, y, marker=marker, color=color, linestyle="-", label=f"{name}; ref {ref}")
-        for xi, yi, r in zip(x, y, rows):
-            ax.annotate(r["label"], (xi, yi), textcoords="offset points", xytext=(5, 4), fontsize=7, color=color)
+        for i, (xi, yi, r) in enumerate(zip(x, y, rows)):  # alternate sides: clustered points
+            right = i % 2 == 0
+            ax.annotate(r["label"], (xi, yi), textcoords="offset points", xytext=(6, 3) if right else (-6, -9),
+                        ha="left" if right else "right", fontsize=7, color=color)
     ax.set_xlabel("wall time of run(), total [s]")
     ax.set_ylabel("max_t |tip_uy − ref| / max_t |ref|")
     ax.set_title(f"flexcreep work-precision: paper arm, t_end = {wp['t_end']:g} s")

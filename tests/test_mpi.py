@@ -19,8 +19,8 @@ SHORT = ["--set", "simulation.t_end=0.05", "--set", "output.every=100"]
 pytestmark = pytest.mark.skipif(shutil.which("mpirun") is None, reason="mpirun not installed")
 
 
-def flexcreep(*args, ranks=1):
-    env = {**os.environ, "PYTHONPATH": str(ROOT), "OMPI_ALLOW_RUN_AS_ROOT": "1",
+def flexcreep(*args, ranks=1, **env_extra):
+    env = {**os.environ, **env_extra, "PYTHONPATH": str(ROOT), "OMPI_ALLOW_RUN_AS_ROOT": "1",
            "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1", "OMPI_MCA_rmaps_base_oversubscribe": "1"}
     cmd = [sys.executable, "-m", "flexcreep.cli", *args]
     if ranks > 1:
@@ -32,9 +32,13 @@ def flexcreep(*args, ranks=1):
 
 def test_two_ranks_give_the_serial_probe_series(tmp_path):
     """Default scene, 0.05 s: every probe column on 2 ranks equals the serial one to 1e-8 of its
-    peak, and both runs write the same set of files."""
-    flexcreep("run", "--out", str(tmp_path / "serial"), "--quiet", *SHORT)
-    flexcreep("run", "--out", str(tmp_path / "mpi"), "--quiet", *SHORT, ranks=2)
+    peak, and both runs write the same set of files. Each run generates its mesh afresh in
+    its own cache (Gmsh on rank 0, written as .msh, read back on all ranks)."""
+    flexcreep("run", "--out", str(tmp_path / "serial"), "--quiet", *SHORT,
+              FLEXCREEP_MESH_CACHE=str(tmp_path / "cache-serial"))
+    flexcreep("run", "--out", str(tmp_path / "mpi"), "--quiet", *SHORT, ranks=2,
+              FLEXCREEP_MESH_CACHE=str(tmp_path / "cache-mpi"))
+    assert len(list((tmp_path / "cache-mpi").glob("*.msh"))) == 1
     header, serial = read_csv(tmp_path / "serial" / "probes.csv")
     header2, parallel = read_csv(tmp_path / "mpi" / "probes.csv")
     assert header == header2 and serial.shape == parallel.shape
