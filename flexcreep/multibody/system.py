@@ -103,15 +103,29 @@ class SwingingLink:
         raise ValueError(f"simulation.initial = {kind!r}: need rest, static_gravity or quasi_static")
 
     def diagnostics(self, t, q, v, qdd) -> Diagnostics:
-        frame = self.frame(t)
-        g_body = frame.rotation.T @ self.gravity
-        terms = self.terms
-        moments = terms.deformed_moments(q)
-        loads = terms.joint_loads(frame, g_body, q, v, qdd, moments)
+        """Joint loads and energies from the same unit-rate matrices (no 4-index work).
+
+        With w_⊥ the in-plane part of w = X + Φη and r = ∫(Z̃w)ᵀΦ dm = p + G η
+        (p = the unit-θ̈ rigid load): τ = r·η̈ − 2θ̇ (s + Hη)·η̇ + θ̈ ∫|w_⊥|² dm − (ẑ × ∫w dm)·g,
+        with s = the unit-θ̇² rigid load and ∫|w_⊥|² dm = J_xx + J_yy − 2 s·η − ηᵀHη;
+        T = ½ θ̇² ∫|w_⊥|² dm + θ̇ r·η̇ + ½ η̇ᵀMη̇.  (The general ModalBodyTerms versions of
+        these formulas are the reference they are tested against.)"""
+        m, b = self.motion, self.body
+        rate, accel = m.rate(t), m.acceleration(t)
+        g_body = self.gravity_body(m.angle(t))
+        first = b.S + b.C @ q  # ∫w dm
+        Hq = self._H @ q
+        r = self._load_Z + self._G @ q
+        inertia = b.J[0, 0] + b.J[1, 1] - 2.0 * (self._load_ZZ @ q) - q @ Hq  # ∫|w_⊥|² dm
+        z_first = np.array([-first[1], first[0], 0.0])  # ẑ × ∫w dm
+        torque = r @ qdd - 2.0 * rate * ((self._load_ZZ + Hq) @ v) + accel * inertia - z_first @ g_body
+        Cv = b.C @ v
+        force = (b.C @ qdd + 2.0 * rate * np.array([-Cv[1], Cv[0], 0.0]) + accel * z_first
+                 - rate * rate * np.array([first[0], first[1], 0.0]) - b.mass * g_body)
         return Diagnostics(
-            joint_force=loads.force,
-            joint_torque=float(loads.moment[2]),
-            kinetic=terms.kinetic_energy(frame, q, v, moments),
-            strain=terms.strain_energy(q),
-            gravity=terms.gravity_energy(frame, self.gravity, q),
+            joint_force=force,
+            joint_torque=float(torque),
+            kinetic=0.5 * rate * rate * inertia + rate * (r @ v) + 0.5 * (v @ self.terms.M @ v),
+            strain=0.5 * (q @ b.K @ q),
+            gravity=-(g_body @ first),
         )

@@ -136,3 +136,24 @@ def test_swinging_link_specialisation_equals_general_terms():
     special = link.residual(T, *args)
     for g, s in zip(general, special):
         np.testing.assert_allclose(s, g, rtol=1e-12, atol=1e-12 * np.abs(g).max())
+
+
+def test_swinging_link_diagnostics_equal_general_terms():
+    """SwingingLink's planar joint loads and energies equal the general ModalBodyTerms
+    formulas (which are checked against point masses above), 1e-12 relative."""
+    from flexcreep.multibody.motion import PrescribedAngle
+    from flexcreep.multibody.system import SwingingLink
+
+    body = point_mass_body()
+    link = SwingingLink(body, PrescribedAngle.from_scene(angle="0.7*sin(2*t) + 0.3*t**2"), GRAVITY)
+    frame = link.frame(T)
+    g_body = frame.rotation.T @ GRAVITY
+    args = (eta(T), derivative(eta, T, 1), derivative(eta, T, 2))
+    terms = ModalBodyTerms(body)
+    loads = terms.joint_loads(frame, g_body, *args)
+    d = link.diagnostics(T, *args)
+    np.testing.assert_allclose(d.joint_force, loads.force, rtol=1e-12, atol=1e-12 * np.abs(loads.force).max())
+    assert d.joint_torque == pytest.approx(loads.moment[2], rel=1e-12)
+    assert d.kinetic == pytest.approx(terms.kinetic_energy(frame, args[0], args[1]), rel=1e-12)
+    assert d.gravity == pytest.approx(terms.gravity_energy(frame, GRAVITY, args[0]), rel=1e-12)
+    assert d.strain == pytest.approx(terms.strain_energy(args[0]), rel=1e-12)
