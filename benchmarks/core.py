@@ -403,7 +403,12 @@ def machine() -> dict:
     import dolfinx
     from petsc4py import PETSc
 
-    return {"platform": platform.platform(), "python": sys.version.split()[0], "cpus": os.cpu_count(),
+    try:
+        commit = subprocess.run(["git", "-C", str(ROOT), "describe", "--always", "--dirty"],
+                                capture_output=True, text=True, timeout=10).stdout.strip() or None
+    except (OSError, subprocess.SubprocessError):
+        commit = None
+    return {"git": commit, "platform": platform.platform(), "python": sys.version.split()[0], "cpus": os.cpu_count(),
             "numpy": np.__version__, "dolfinx": dolfinx.__version__,
             "petsc": ".".join(map(str, PETSc.Sys.getVersion())), "mpi_ranks": COMM.size,
             "loadavg_start": list(os.getloadavg())}
@@ -424,14 +429,14 @@ def main(argv=None) -> int:
     else:
         cfg = {"e2e_repeats": 3, "step_modes": (2, 4, 6, 8, 10),
                "step_meshes": [(1, (10, 1)), (2, (20, 2)), (2, (80, 8))],
-               "steps": 3000, "step_repeats": 3, "wp_repeats": 2, "t_end": [],
+               "steps": 3000, "step_repeats": 3, "wp_repeats": 3, "t_end": [],
                "meshes": [(1, (10, 1), "paper"), (1, (20, 2), ""), (1, (40, 4), ""),
                           (2, (10, 1), ""), (2, (20, 2), "default"), (2, (40, 4), "")],
                "mesh_ref": (2, (80, 8)), "modes": (1, 2, 4, 6, 10), "modes_ref": 16,
                "dts": (4e-4, 2e-4, 1e-4, 5e-5), "dt_ref": 1.25e-5}
     t_start = time.perf_counter()
     info = machine()
-    print(f"flexcreep core benchmark ({'quick' if args.quick else 'full'}): {info['platform']}, "
+    print(f"flexcreep core benchmark ({'quick' if args.quick else 'full'}, {info['git']}): {info['platform']}, "
           f"{info['cpus']} CPUs, Python {info['python']}, dolfinx {info['dolfinx']}, PETSc {info['petsc']}, "
           f"load average {info['loadavg_start'][0]:.2f}\n", flush=True)
 
