@@ -443,3 +443,10 @@ def test_docs_command_output():
     out = subprocess.run([sys.executable, "-m", "flexcreep.scene.docs"], cwd=ROOT,
                          capture_output=True, check=True, env={"PATH": "/usr/bin:/bin", "LC_ALL": "C"})
     assert out.stdout.decode("utf-8") == docs.generate()
+
+
+@pytest.mark.parametrize("path", sorted((ROOT / "demos").glob("*.toml")), ids=lambda p: p.name)
+def test_every_demo_scene_validates(path):
+    """Each shipped demo scene passes validation (what `flexcreep validate` runs)."""
+    scene = schema.load(path)
+    assert scene["name"] == path.stem

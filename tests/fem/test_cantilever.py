@@ -104,3 +104,20 @@ def test_box_link_bends_in_both_planes_like_timoshenko():
         reference = timoshenko_cantilever_omegas(E, G, kappa, RHO, h * t, inertia, L, 1)[0]
         print(f"box bending along {'xyz'[axis]}: {omega / reference - 1:+.4%}")
         assert omega == pytest.approx(reference, rel=0.01)
+
+
+@pytest.mark.mpi
+def test_committed_paper_mesh_reads_back_as_generated():
+    """meshes/paper_link.msh (via demos/paper_arm_p1mesh.toml) gives the frequencies of the
+    freshly generated P1 10×1 link (same mesh: 1e-10 relative)."""
+    from mpi4py import MPI
+
+    from flexcreep.coupling.run import Timer, build_body
+    from flexcreep.scene import schema
+    from flexcreep.scene.builder import build
+
+    root = __import__("pathlib").Path(__file__).parents[2]
+    plan = build(schema.load(root / "demos" / "paper_arm_p1mesh.toml"))
+    from_file = build_body(plan.bodies[0], MPI.COMM_WORLD, Timer()).omegas
+    generated = make_body(divisions=(10, 1), degree=1, tip_mass=10.0).compute_modes(6)
+    np.testing.assert_allclose(from_file, generated, rtol=1e-10)
