@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 from mpi4py import MPI
 
+from flexcreep.fem._compat import DOLFINX_VERSION
 from flexcreep.fem.body import BodyModel, FlexibleBody
 from flexcreep.fem.mesh import LinkGeometry, MeshSpec, link_mesh, msh_path
 from flexcreep.io.probes import ProbeSeries
@@ -160,6 +161,7 @@ def run(plan: RunPlan, out: Path, comm: MPI.Comm = MPI.COMM_WORLD, progress: boo
         "rho_inf": plan.rho_inf,
         "initial": plan.initial,
         "mpi_ranks": comm.size,
+        "dolfinx_version": DOLFINX_VERSION,
         "active_terms": plan.active_terms,
         "wall_seconds": {**timer.seconds, "total": time.perf_counter() - t_start},
         "microseconds_per_step": 1e6 * loop_seconds / max(steps_done, 1),

@@ -163,13 +163,33 @@ class FlexibleBody:
         pairs = pairs[:n]
         if pairs[0][0] <= 0:
             raise RuntimeError(f"body {self.name!r}: non-positive eigenvalue {pairs[0][0]:.3e}")
-        self._stiffness = K
         self._modes = []
         for _, mode in pairs:
             mode.x.scatter_forward()
             self._modes.append(self._fix_sign(mode))
-        self.omegas = np.sqrt([lam for lam, _ in pairs])
+        # Frequencies as Rayleigh quotients of the assembled energies: quadratic in the
+        # eigenvector error and free of the cancellation in K x (which costs eps·cond(K)).
+        self._energy = self.modal_matrix(self.stiffness_form)
+        mass = self.modal_matrix(self.mass_form)
+        self.omegas = np.sqrt(np.diag(self._energy) / np.diag(mass))
         return self.omegas
+
+    def modal_matrix(self, bilinear) -> np.ndarray:
+        """[a(φ_k, φ_l)] over the modes, each entry assembled as a scalar form (symmetric a).
+
+        Integrating the energy density pointwise keeps full relative accuracy even where
+        the matrix K is ill-conditioned (slender links), unlike Φᵀ(K Φ)."""
+        f, g = fem.Function(self.V), fem.Function(self.V)
+        u, v = ufl.TrialFunction(self.V), ufl.TestFunction(self.V)
+        form = fem.form(ufl.replace(bilinear(), {u: f, v: g}))
+        n = len(self._modes)
+        A = np.zeros((n, n))
+        for k in range(n):
+            f.x.array[:] = self._modes[k].x.array
+            for l in range(k, n):
+                g.x.array[:] = self._modes[l].x.array
+                A[k, l] = A[l, k] = self.comm.allreduce(fem.assemble_scalar(form), op=MPI.SUM)
+        return A
 
     def _fix_sign(self, mode: fem.Function) -> fem.Function:
         """Deterministic sign: the tip-averaged displacement's largest component is positive."""
@@ -215,12 +235,7 @@ class FlexibleBody:
                 for l, phi_l in enumerate(vecs):
                     Mab.mult(phi_l, work)  # (M_ab Φ_l)_i = ∫ φ_i[a] Φ_l[b]
                     E[a, b, :, l] = [phi_k.dot(work) for phi_k in vecs]
-        work = self._stiffness.createVecLeft()
-        Kr = np.zeros((n, n))
-        for l, phi_l in enumerate(vecs):
-            self._stiffness.mult(phi_l, work)
-            Kr[:, l] = [phi_k.dot(work) for phi_k in vecs]
-        Kr = 0.5 * (Kr + Kr.T)
+        Kr = self._energy
 
         tip = np.zeros((3, n))
         for a in range(d):
