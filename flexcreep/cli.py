@@ -11,6 +11,8 @@ import json
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from flexcreep.scene import schema
 
 
@@ -30,9 +32,26 @@ def _parser() -> argparse.ArgumentParser:
     modes = sub.add_parser("modes", help="natural frequencies of each body's clamped modes")
     scene_args(modes)
     modes.add_argument("--json", action="store_true", help="print JSON")
+    modes.add_argument("--spin", type=float, action="append", default=[], metavar="OMEGA",
+                       help="also the frequencies linearised about a steady spin OMEGA [rad/s] "
+                            "about the joint axis (repeatable)")
+    modes.add_argument("--spin-range", metavar="START:STOP:N", type=_spin_range,
+                       help="N spins from START to STOP [rad/s]: a Campbell diagram")
+    modes.add_argument("--png", metavar="PATH", help="write the Campbell diagram to PATH")
     scene_args(sub.add_parser("validate", help="check a scene without running it"))
     scene_args(sub.add_parser("explain", help="show the terms and defaults a scene resolves to"))
     return p
+
+
+def _spin_range(text: str) -> list[float]:
+    try:
+        start, stop, count = text.split(":")
+        values = np.linspace(float(start), float(stop), int(count))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--spin-range {text!r}: expected START:STOP:N, e.g. 0:12:25")
+    if len(values) < 2:
+        raise argparse.ArgumentTypeError(f"--spin-range {text!r}: N must be at least 2")
+    return values.tolist()
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -58,14 +77,25 @@ def main(argv: list[str] | None = None) -> int:
     from flexcreep.coupling import run as runner
 
     if args.command == "modes":
-        freqs = runner.frequencies(plan, comm)
+        spins = [*args.spin, *(args.spin_range or [])]
+        result = runner.frequencies(plan, comm, spins)
+        for entry in result.values():
+            entry["count"] = len(entry["frequencies_hz"])
+        if args.png and comm.rank == 0:
+            from flexcreep.io.plots import plot_campbell
+
+            plot_campbell(result, args.png, scene["name"])
         if args.json:
-            say(json.dumps({name: {"count": len(f), "frequencies_hz": f} for name, f in freqs.items()}))
-        else:
-            for name, f in freqs.items():
-                say(f"{name}: {len(f)} modes")
-                for i, value in enumerate(f, 1):
-                    say(f"  {i:3d}  {value:12.4f} Hz")
+            say(json.dumps(result))
+            return 0
+        for name, entry in result.items():
+            say(f"{name}: {entry['count']} modes (clamped interface, at rest)")
+            for i, value in enumerate(entry["frequencies_hz"], 1):
+                say(f"  {i:3d}  {value:12.4f} Hz")
+            for point in entry.get("spin", []):
+                rates = "".join(f"  divergence rate {r:.4g} 1/s" for r in point["divergence_rates"])
+                say(f"  spin {point['omega_rad_s']:g} rad/s: "
+                    + ", ".join(f"{f:.4f}" for f in point["frequencies_hz"]) + f" Hz{rates}")
         return 0
     out = Path(args.out) if args.out else Path("out") / scene["name"]
     try:

@@ -334,3 +334,15 @@ def test_tip_deflection_requires_all_shear_parameters() -> None:
         cantilever_tip_deflection(1.0, E, INERTIA, 1.0, G=G)
     with pytest.raises(ValueError, match="G, kappa and A"):
         cantilever_uniform_load_tip_deflection(1.0, E, INERTIA, 1.0, kappa=KAPPA, A=AREA)
+
+
+def test_rotating_beam_reference_reproduces_the_published_table():
+    """Flapwise frequency parameters of a rotating uniform cantilever (no hub) against the
+    table of Wright, Smith, Thompson & Worley (1982), J. Appl. Mech. 49:197, as reproduced
+    widely (e.g. Hodges & Rutkowski 1981): (λ, μ1, μ2) within 1e-4 relative."""
+    from references.rotating_beam import flapwise_mu
+
+    table = [(0, 3.5160, 22.0345), (1, 3.6816, 22.1810), (2, 4.1373, 22.6149), (4, 5.5850, 24.2733),
+             (6, 7.3604, 26.8091), (8, 9.2568, 29.9954), (10, 11.2023, 33.6404), (12, 13.1702, 37.6031)]
+    for lam, mu1, mu2 in table:
+        np.testing.assert_allclose(flapwise_mu(lam, 2), [mu1, mu2], rtol=1e-4)

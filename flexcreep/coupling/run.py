@@ -35,6 +35,8 @@ class BodyPlan:
     model: BodyModel
     n_modes: int
     motion: PrescribedAngle
+    geometric_stiffening: bool = False
+    stiffening_states: tuple[str, ...] = ()  # the unit load states its scene excites
 
 
 @dataclass
@@ -104,7 +106,7 @@ def run(plan: RunPlan, out: Path, comm: MPI.Comm = MPI.COMM_WORLD, progress: boo
     (bplan,) = plan.bodies
     body = build_body(bplan, comm, timer)
     with timer.phase("assembly"):
-        reduced = body.reduce(bplan.n_modes)
+        reduced = body.reduce(bplan.n_modes, bplan.stiffening_states)
     system = SwingingLink(reduced, bplan.motion, plan.gravity)
     integrator = GeneralizedAlpha(plan.rho_inf, plan.dt, rtol=plan.newton_rtol)
     n = reduced.n_modes
@@ -189,11 +191,26 @@ def run(plan: RunPlan, out: Path, comm: MPI.Comm = MPI.COMM_WORLD, progress: boo
     return summary
 
 
-def frequencies(plan: RunPlan, comm: MPI.Comm = MPI.COMM_WORLD) -> dict[str, list[float]]:
-    """Clamped-interface natural frequencies [Hz] of each body."""
+def frequencies(plan: RunPlan, comm: MPI.Comm = MPI.COMM_WORLD, spins=()) -> dict[str, dict]:
+    """Clamped-interface natural frequencies [Hz] of each body, and for each spin Ω [rad/s]
+    in ``spins`` the frequencies linearised about that steady spin (with the centrifugal
+    K_σ when the body has geometric stiffening; growth rates of divergent modes apart)."""
     timer = Timer()
     result = {}
     for bplan in plan.bodies:
         body = build_body(bplan, comm, timer)
-        result[bplan.name] = (body.omegas / (2 * np.pi)).tolist()
+        entry = {"frequencies_hz": (body.omegas / (2 * np.pi)).tolist()}
+        if len(spins):
+            states = ("omega_z2",) if bplan.geometric_stiffening else ()
+            system = SwingingLink(body.reduce(bplan.n_modes, states), bplan.motion, np.zeros(3))
+            entry["spin"] = []
+            for spin in spins:
+                s = system.spinning_eigenvalues(float(spin))
+                stable = np.abs(s.real) <= 1e-9 * np.abs(s)
+                entry["spin"].append({
+                    "omega_rad_s": float(spin),
+                    "frequencies_hz": (s.imag[stable] / (2 * np.pi)).tolist(),
+                    "divergence_rates": s.real[~stable].tolist(),
+                })
+        result[bplan.name] = entry
     return result

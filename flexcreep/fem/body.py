@@ -22,6 +22,7 @@ from flexcreep.fem import _compat
 from flexcreep.fem.mesh import JOINT_TAG, TIP_TAG, LinkGeometry, LinkMesh
 from flexcreep.materials.elastic import IsotropicElastic
 from flexcreep.multibody.reduced_body import ReducedBody
+from flexcreep.multibody.stiffening import UNIT_LOADS
 
 
 @dataclass(frozen=True)
@@ -208,8 +209,23 @@ class FlexibleBody:
         """Φᵀ b for an assembled vector b (global dot products)."""
         return np.array([b.dot(_compat.petsc_vec(phi)) for phi in self._modes])
 
-    def reduce(self, n: int) -> ReducedBody:
-        """Modes plus inertia invariants, reduced stiffness and probe maps (see ReducedBody)."""
+    def geometric_stiffness(self, state: str) -> np.ndarray:
+        """Reduced K_σ of a unit inertial load state (see multibody.stiffening)."""
+        B, b = UNIT_LOADS[state]
+        d = self.dim
+        v = ufl.TestFunction(self.V)
+        body_force = ufl.as_vector([-(sum(B[a, c] * self.X[c] for c in range(d)) + b[a]) for a in range(d)])
+        sigma = self.stress(self.solve_static(self.dm(ufl.inner(body_force, v))))
+
+        def form():
+            u, w = ufl.TrialFunction(self.V), ufl.TestFunction(self.V)
+            return self.depth * ufl.inner(ufl.dot(ufl.grad(u), sigma), ufl.grad(w)) * self.dx
+
+        return self.modal_matrix(form)
+
+    def reduce(self, n: int, stiffening_states: tuple[str, ...] = ()) -> ReducedBody:
+        """Modes plus inertia invariants, reduced stiffness, probe maps and the K_σ of the
+        requested unit load states (see ReducedBody)."""
         if len(self._modes) != n:
             self.compute_modes(n)
         d = self.dim
@@ -244,6 +260,7 @@ class FlexibleBody:
         return ReducedBody(
             name=self.name, mass=mass, S=S, J=J, C=C, D=D, E=E, K=Kr, omegas=self.omegas.copy(),
             probes={"tip": tip}, probe_points={"tip": tip_point},
+            K_sigma={state: self.geometric_stiffness(state) for state in stiffening_states},
         )
 
     def displacement(self, eta: np.ndarray, out: fem.Function) -> fem.Function:

@@ -38,3 +38,24 @@ def plot_probes(series: ProbeSeries, path: Path, title: str) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
+
+
+def plot_campbell(result: dict, path, title: str) -> None:
+    """Frequencies against spin speed for each body (from `flexcreep modes --spin-range`)."""
+    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    for name, entry in result.items():
+        points = entry.get("spin", [])
+        spins = [p["omega_rad_s"] for p in points]
+        count = min((len(p["frequencies_hz"]) for p in points), default=0)
+        for k in range(count):
+            ax.plot(spins, [p["frequencies_hz"][k] for p in points], "o-", ms=3, label=f"{name} mode {k + 1}")
+        if spins:
+            ax.plot(spins, [s / (2 * 3.141592653589793) for s in spins], "k--", lw=0.8, label="1 per rev")
+    ax.set_xlabel("spin Ω [rad/s]")
+    ax.set_ylabel("frequency [Hz]")
+    ax.set_title(f"{title}: Campbell diagram", fontsize=10)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)

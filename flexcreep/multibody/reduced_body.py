@@ -33,6 +33,7 @@ class ReducedBody:
     omegas: np.ndarray  # (n,) clamped-interface natural circular frequencies [rad/s]
     probes: dict[str, np.ndarray] = field(default_factory=dict)  # name -> (3, n) modal map
     probe_points: dict[str, np.ndarray] = field(default_factory=dict)  # name -> (3,) position X
+    K_sigma: dict[str, np.ndarray] = field(default_factory=dict)  # unit load state -> (n, n)
 
     def __post_init__(self) -> None:
         n = self.n_modes
@@ -43,6 +44,9 @@ class ReducedBody:
                 raise ValueError(f"ReducedBody.{key} has shape {value.shape}, expected {shape}")
             if not np.all(np.isfinite(value)):
                 raise FloatingPointError(f"ReducedBody.{key} of body {self.name!r} is not finite")
+        for key, value in self.K_sigma.items():
+            if value.shape != (n, n) or not np.all(np.isfinite(value)):
+                raise ValueError(f"ReducedBody.K_sigma[{key!r}] must be a finite ({n}, {n}) array")
         self.M = np.einsum("aakl->kl", self.E)  # ∫ΦᵀΦ dm
 
     @property

@@ -43,8 +43,9 @@ class SwingingLink:
     """R(t, η, η̇, η̈) = 0 for the elastic coordinates of a link on a driven joint.
 
     With the axis fixed, ω̃ = θ̇ Z̃ and α̃ + ω̃ω̃ = θ̈ Z̃ + θ̇² Z̃Z̃, so every
-    velocity-dependent term is a precomputed unit-rate matrix times θ̇, θ̈ or θ̇²:
-    the per-step work is a handful of n × n products.
+    velocity-dependent term is a precomputed unit-rate matrix times θ̇, θ̈ or θ̇², and so
+    is the geometric stiffness of the body's unit load states (θ̈, θ̇², −g_body): the
+    per-step work is a handful of n × n products.
     """
 
     def __init__(self, body: ReducedBody, motion: PrescribedAngle, gravity: np.ndarray):
@@ -61,6 +62,13 @@ class SwingingLink:
         self._load_Z = Z.reshape(9) @ self.terms._Dt9  # rigid-body load per unit θ̈
         self._load_ZZ = ZZ.reshape(9) @ self.terms._Dt9  # ... per unit θ̇²
         self._Ct = np.ascontiguousarray(body.C.T)
+        # Geometric stiffening: K_σ of the unit states the body was reduced with (else 0).
+        zero = np.zeros((self.n, self.n))
+        Ks = body.K_sigma
+        self._K_alpha = Ks.get("alpha_z", zero)
+        self._K_omega2 = Ks.get("omega_z2", zero)
+        self._K_accel = np.array([Ks.get("a_" + c, zero) for c in "xyz"])  # coefficient (a_O − g)_c
+        self._gravity_stiffens = any("a_" + c in Ks for c in "xyz")
 
     def frame(self, t: float) -> FrameMotion:
         m = self.motion
@@ -74,9 +82,13 @@ class SwingingLink:
     def residual(self, t, q, v, qdd):
         m = self.motion
         rate, accel = m.rate(t), m.acceleration(t)
+        g_body = self.gravity_body(m.angle(t))
         damping = (2.0 * rate) * self._G
-        stiff = self.body.K + accel * self._G + (rate * rate) * self._H
-        load = accel * self._load_Z + (rate * rate) * self._load_ZZ - self._Ct @ self.gravity_body(m.angle(t))
+        stiff = (self.body.K + accel * (self._G + self._K_alpha)
+                 + (rate * rate) * (self._H + self._K_omega2))
+        if self._gravity_stiffens:
+            stiff = stiff - np.tensordot(g_body, self._K_accel, axes=1)
+        load = accel * self._load_Z + (rate * rate) * self._load_ZZ - self._Ct @ g_body
         R = self.terms.M @ qdd + damping @ v + stiff @ q + load
         return R, self.terms.M, damping, stiff
 
@@ -91,6 +103,20 @@ class SwingingLink:
         zero = np.zeros(self.n)
         R0, _, _, S = self.residual(t, zero, zero, zero)
         return -np.linalg.solve(S, R0)
+
+    def spinning_eigenvalues(self, spin: float) -> np.ndarray:
+        """Eigenvalues s of the modal equations linearised about a steady spin θ̇ = Ω (no
+        gravity): M η̈ + 2Ω G η̇ + [K + Ω²(H + K_σ,Ω²)] η = 0, with H the spin softening and
+        K_σ,Ω² the centrifugal stiffening (zero if the body was reduced without it).
+        Returned with Im s ≥ 0, sorted by |s|: a stable mode has s = i ω; a real s > 0 is
+        a divergence (the spin exceeds what the link can carry)."""
+        n = self.n
+        stiff = self.body.K + spin * spin * (self._H + self._K_omega2)
+        Minv = np.linalg.inv(self.terms.M)
+        A = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ stiff, -Minv @ (2.0 * spin * self._G)]])
+        s = np.linalg.eigvals(A)
+        s = s[(s.imag > 0) | ((np.abs(s.imag) <= 1e-9 * np.abs(s)) & (s.real >= 0))]
+        return s[np.argsort(np.abs(s))]
 
     def initial_deflection(self, kind: str, t: float) -> np.ndarray:
         """η(t0) for a scene's ``simulation.initial``: rest, static_gravity or quasi_static."""

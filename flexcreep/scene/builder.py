@@ -10,12 +10,13 @@ from flexcreep.fem.body import BodyModel
 from flexcreep.fem.mesh import LinkGeometry, MeshSpec
 from flexcreep.materials.elastic import IsotropicElastic
 from flexcreep.multibody.motion import PrescribedAngle
+from flexcreep.multibody.stiffening import revolute_z_states
 
 
 def build(scene: dict) -> RunPlan:
-    bodies = [_body(b, i, scene["parameters"]) for i, b in enumerate(scene["bodies"])]
-    sim, out = scene["simulation"], scene["output"]
     gravity = np.array(scene["gravity"])
+    bodies = [_body(b, i, scene["parameters"], gravity) for i, b in enumerate(scene["bodies"])]
+    sim, out = scene["simulation"], scene["output"]
     return RunPlan(
         name=scene["name"],
         bodies=bodies,
@@ -32,7 +33,7 @@ def build(scene: dict) -> RunPlan:
     )
 
 
-def _body(b: dict, index: int, parameters: dict) -> BodyPlan:
+def _body(b: dict, index: int, parameters: dict, gravity: np.ndarray) -> BodyPlan:
     g, m, mat, joint = b["geometry"], b["mesh"], b["material"], b["joint"]
     geometry = LinkGeometry(g["kind"], g["length"], g["height"], g["thickness"])
     material = IsotropicElastic(E=mat["E"], nu=mat["nu"], density=mat["density"], alpha=mat["alpha"],
@@ -43,7 +44,20 @@ def _body(b: dict, index: int, parameters: dict) -> BodyPlan:
                       tip_mass=b["tip_mass"])
     motion = PrescribedAngle.from_scene(angle=joint["angle"], rate=joint["rate"], angle0=joint["angle0"],
                                         parameters=parameters, field=f"bodies[{index}].joint")
-    return BodyPlan(b["name"], geometry, mesh, model, b["modes"]["count"], motion)
+    stiffening = b["geometric_stiffening"]
+    return BodyPlan(b["name"], geometry, mesh, model, b["modes"]["count"], motion, stiffening,
+                    stiffening_states(b, motion, gravity) if stiffening else ())
+
+
+def stiffening_states(b: dict, motion: PrescribedAngle, gravity: np.ndarray) -> tuple[str, ...]:
+    """Unit load states of a body's K_σ: only the loads its scene applies."""
+    t = sympy.Symbol("t", real=True)
+    rate = sympy.diff(motion.angle_expr, t)
+    in_plane = bool(gravity[0] or gravity[1])  # rotates through the body's x and y
+    components = [0, 1] if in_plane else []
+    if b["geometry"]["kind"] == "box" and gravity[2]:
+        components.append(2)
+    return tuple(revolute_z_states(rate != 0, sympy.diff(rate, t) != 0, components))
 
 
 def active_terms(bodies: list[BodyPlan], gravity: np.ndarray) -> dict[str, str]:
@@ -61,6 +75,8 @@ def active_terms(bodies: list[BodyPlan], gravity: np.ndarray) -> dict[str, str]:
             terms["Euler (α̃ w)"] = f"θ̈ = {accel} on {b.name!r}"
         if b.model.tip_mass > 0:
             terms["tip mass"] = f"{b.model.tip_mass} kg on {b.name!r}"
+        if b.stiffening_states:
+            terms["geometric stiffening K_σ"] = f"unit states {', '.join(b.stiffening_states)} on {b.name!r}"
     if np.any(gravity != 0):
         terms["gravity"] = f"g = {gravity.tolist()} m/s²"
     return terms

@@ -120,6 +120,9 @@ FIELDS: tuple[Field, ...] = (
           "plane_stress", choices=("plane_stress", "plane_strain"), bad=("3d",)),
     Field(B + "tip_mass", "float", "Point mass at the tip, smeared uniformly over the tip face.", 0.0,
           check=non_negative, unit="kg", bad=(-10.0,), allowed="≥ 0"),
+    Field(B + "geometric_stiffening", "bool", "Add the geometric stiffness K_σ of the rigid-body "
+          "inertia and gravity stresses (needed above the first bending frequency, e.g. spin-up).",
+          False, bad=("on",)),
     Field(B + "modes.count", "int", "Clamped-interface modes kept in the modal basis.", 6,
           check=in_range(1, 60), bad=(0, 100), allowed="1..60"),
     Field(B + "joint.type", "str", "Joint to ground: `revolute` about the inertial z axis.",
