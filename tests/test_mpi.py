@@ -58,3 +58,16 @@ def test_two_ranks_give_the_serial_frequencies():
     f1, f2 = (np.array(x["link"]["frequencies_hz"]) for x in (serial, parallel))
     assert serial["link"]["count"] == 6 == parallel["link"]["count"]
     np.testing.assert_allclose(f2, f1, rtol=1e-9)
+
+
+def test_two_ranks_give_the_serial_spin_up(tmp_path):
+    """Stiffened spin-up (demos/spin_up.toml), first 3 s: the 2-rank probe series equals the
+    serial one to 1e-8 of each column's peak (K_σ static solves are distributed too)."""
+    args = [str(ROOT / "demos" / "spin_up.toml"), "--quiet", "--set", "simulation.t_end=3.0",
+            "--set", "output.xdmf=false", "--set", "output.plots=false"]
+    flexcreep("run", *args, "--out", str(tmp_path / "serial"))
+    flexcreep("run", *args, "--out", str(tmp_path / "mpi"), ranks=2)
+    header, serial = read_csv(tmp_path / "serial" / "probes.csv")
+    _, parallel = read_csv(tmp_path / "mpi" / "probes.csv")
+    scale = np.maximum(np.abs(serial).max(axis=0), 1e-300)
+    assert (np.abs(serial - parallel) / scale).max() < 1e-8
