@@ -16,6 +16,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from probe_compare import probe_deviation
+
 from flexcreep.io.probes import read_csv
 
 ROOT = Path(__file__).parents[1]
@@ -42,16 +44,12 @@ def test_frequencies_agree_across_versions(results, case):
 
 @pytest.mark.parametrize("case", ["paper_arm", "spin_up"])
 def test_probe_series_agree_across_versions(results, case):
-    """Every probe column: difference below 1e-8 of its peak at every step. The tip
-    displacement is a vector: its components are measured against its peak magnitude (the
-    axial component of bending modes is ~1e-9 m of round-off-sensitive Poisson coupling)."""
+    """Every probe column: difference below 1e-8 of its peak at every step (tip
+    displacement against its vector magnitude, see probe_compare)."""
     (h_head, h), (o_head, o) = (read_csv(d / case / "probes.csv") for d in results)
     versions = [json.loads((d / case / "summary.json").read_text())["dolfinx_version"] for d in results]
     print(f"{case}: dolfinx {versions[0]} (here) against {versions[1]} (other)")
-    assert h_head == o_head and h.shape == o.shape
-    peak = np.abs(h).max(axis=0)
-    tip = [i for i, name in enumerate(h_head) if name.startswith("tip_u")]
-    peak[tip] = np.linalg.norm(h[:, tip], axis=1).max()
-    deviation = (np.abs(h - o) / np.maximum(peak, 1e-300)).max(axis=0)
-    print(dict(zip(h_head, deviation)))
-    assert deviation.max() < 1e-8
+    assert h_head == o_head
+    deviation = probe_deviation(h_head, h, o)
+    print(deviation)
+    assert max(deviation.values()) < 1e-8

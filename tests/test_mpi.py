@@ -12,6 +12,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from probe_compare import probe_deviation
+
 from flexcreep.io.probes import read_csv
 
 ROOT = Path(__file__).parents[1]
@@ -32,7 +34,7 @@ def flexcreep(*args, ranks=1, **env_extra):
 
 def test_two_ranks_give_the_serial_probe_series(tmp_path):
     """Default scene, 0.05 s: every probe column on 2 ranks equals the serial one to 1e-8 of its
-    peak, and both runs write the same set of files. Each run generates its mesh afresh in
+    peak (tip displacement against its magnitude, see probe_compare), and both runs write the same set of files. Each run generates its mesh afresh in
     its own cache (Gmsh on rank 0, written as .msh, read back on all ranks)."""
     flexcreep("run", "--out", str(tmp_path / "serial"), "--quiet", *SHORT,
               FLEXCREEP_MESH_CACHE=str(tmp_path / "cache-serial"))
@@ -41,11 +43,10 @@ def test_two_ranks_give_the_serial_probe_series(tmp_path):
     assert len(list((tmp_path / "cache-mpi").glob("*.msh"))) == 1
     header, serial = read_csv(tmp_path / "serial" / "probes.csv")
     header2, parallel = read_csv(tmp_path / "mpi" / "probes.csv")
-    assert header == header2 and serial.shape == parallel.shape
-    scale = np.maximum(np.abs(serial).max(axis=0), 1e-300)
-    deviation = (np.abs(serial - parallel) / scale).max(axis=0)
-    print(dict(zip(header, deviation)))
-    assert deviation.max() < 1e-8
+    assert header == header2
+    deviation = probe_deviation(header, serial, parallel)
+    print(deviation)
+    assert max(deviation.values()) < 1e-8
     assert {p.name for p in (tmp_path / "serial").iterdir()} == {p.name for p in (tmp_path / "mpi").iterdir()}
     summary = json.loads((tmp_path / "mpi" / "summary.json").read_text())
     assert summary["mpi_ranks"] == 2 and summary["status"] == "ok"
@@ -69,5 +70,4 @@ def test_two_ranks_give_the_serial_spin_up(tmp_path):
     flexcreep("run", *args, "--out", str(tmp_path / "mpi"), ranks=2)
     header, serial = read_csv(tmp_path / "serial" / "probes.csv")
     _, parallel = read_csv(tmp_path / "mpi" / "probes.csv")
-    scale = np.maximum(np.abs(serial).max(axis=0), 1e-300)
-    assert (np.abs(serial - parallel) / scale).max() < 1e-8
+    assert max(probe_deviation(header, serial, parallel).values()) < 1e-8
