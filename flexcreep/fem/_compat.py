@@ -62,3 +62,39 @@ def facet_integral_entities(mesh) -> None:
     """Make facet-to-cell connectivity available (needed to locate boundary dofs)."""
     tdim = mesh.topology.dim
     mesh.topology.create_connectivity(tdim - 1, tdim)
+
+
+def basix_cell(mesh):
+    """The basix cell type of the mesh's cells."""
+    import basix
+
+    if hasattr(mesh, "basix_cell"):
+        return mesh.basix_cell()
+    name = dolfinx.cpp.mesh.to_string(mesh.topology.cell_type)
+    return basix.cell.string_to_type(name)
+
+
+def eval_expression(expression, mesh, cells):
+    """Values of a dolfinx Expression on the given cells: (cells, points × components)."""
+    try:
+        return expression.eval(mesh, cells)  # dolfinx >= 0.8
+    except TypeError:
+        return expression.eval(cells)
+
+
+def component_dirichlet(V, component: int, dim: int, entities=None, marker=None):
+    """u_component = 0 on the given entities of dimension ``dim`` (topological), or at the
+    dofs whose coordinates satisfy ``marker`` (geometrical)."""
+    import numpy as np
+    from petsc4py import PETSc
+
+    sub = V.sub(component)
+    if entities is not None:
+        dofs = dolfinx.fem.locate_dofs_topological(sub, dim, entities)
+        return dolfinx.fem.dirichletbc(PETSc.ScalarType(0), dofs, sub)
+    collapsed = sub.collapse()
+    collapsed = collapsed[0] if isinstance(collapsed, tuple) else collapsed
+    dofs = dolfinx.fem.locate_dofs_geometrical((sub, collapsed), marker)
+    zero = dolfinx.fem.Function(collapsed)
+    zero.x.array[:] = 0.0
+    return dolfinx.fem.dirichletbc(zero, dofs, sub)

@@ -77,11 +77,29 @@ class FlexibleBody:
     def strain(self, u):
         return ufl.sym(ufl.grad(u))
 
-    def stress(self, u):
-        model = "3d" if self.dim == 3 else self.model.stress_state
-        lam, mu = self.model.material.lame_parameters(model)
-        eps = self.strain(u)
+    @property
+    def element_model(self) -> str:
+        """"3d", or the 2-D stress state ("plane_stress"/"plane_strain")."""
+        return "3d" if self.dim == 3 else self.model.stress_state
+
+    def stress_of_strain(self, eps):
+        lam, mu = self.model.material.lame_parameters(self.element_model)
         return lam * ufl.tr(eps) * ufl.Identity(self.dim) + 2 * mu * eps
+
+    def stress(self, u):
+        return self.stress_of_strain(self.strain(u))
+
+    def thermal_stress(self, delta_T):
+        """σ_th = D ε_th of a temperature rise (UFL scalar): the stress a full constraint
+        would carry; its load ∫ σ_th : ε(v) is the paper's f_T (Eq. 12, thermal part)."""
+        factor = 1.0 + self.model.material.nu if self.element_model == "plane_strain" else 1.0
+        eps = factor * self.model.material.alpha * delta_T * ufl.Identity(self.dim)
+        return self.stress_of_strain(eps)
+
+    def eigenstrain_load_form(self, sigma_star):
+        """∫ σ* : ε(v) dV, the equivalent load of an eigenstress σ* = D ε* (Eq. 12)."""
+        v = ufl.TestFunction(self.V)
+        return self.depth * ufl.inner(sigma_star, self.strain(v)) * self.dx
 
     def stiffness_form(self):
         u, v = ufl.TrialFunction(self.V), ufl.TestFunction(self.V)
@@ -108,10 +126,11 @@ class FlexibleBody:
         v = ufl.TestFunction(self.V)
         return v[component] / self.tip_area * self.ds_tip
 
-    def solve_static(self, linear_form) -> fem.Function:
-        """Full finite-element solution of K u = f for a load form (clamped joint), by LU."""
+    def solve_static(self, linear_form, bcs=None) -> fem.Function:
+        """Full finite-element solution of K u = f for a load form, by LU (clamped joint
+        unless other ``bcs`` are given)."""
         problem = fem.petsc.LinearProblem(
-            self.stiffness_form(), linear_form, bcs=self.bcs,
+            self.stiffness_form(), linear_form, bcs=self.bcs if bcs is None else bcs,
             petsc_options={"ksp_type": "preonly", "pc_type": "lu", "pc_factor_mat_solver_type": "mumps"},
         )
         u = problem.solve()

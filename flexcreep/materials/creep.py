@@ -1,0 +1,742 @@
+"""Creep laws as small, mesh-free leaves of the implicit return-mapping engine.
+
+Paper: Sec. II.A, Eqs. 1--6.  Every law describes the growth of the scalar *equivalent
+creep strain* ``p`` (the von Mises-conjugate measure, ``dp = sqrt(2/3 d eps_c : d eps_c)``;
+in uniaxial tension ``p = eps_c,xx``) under the von Mises equivalent stress ``sigma``.
+The multiaxial creep strain follows the Prandtl--Reuss rule ``d eps_c = dp * n`` of
+:mod:`flexcreep.materials.return_mapping`.
+
+The one method the engine needs
+-------------------------------
+``increment(sigma, p1, t0, t1, T, p0=...) -> (phi, dphi_dsigma, dphi_dp)``, vectorised over
+points, is the implicit increment of ``p`` over the step ``[t0, t1]`` evaluated at the
+*end-of-step* equivalent stress ``sigma`` and ``p1 = p0 + dp``.  The engine solves
+``dp = phi(sigma_trial - 3 G dp, p0 + dp)``.  Three integration families:
+
+* **time hardening**, ``pdot = sum_i F_i(sigma, T) g_i'(t)`` (:class:`Norton`,
+  :class:`BaileyNortonTime`, :class:`Andrade`, :class:`Garofalo`): the exact time
+  integral ``phi = sum_i F_i(sigma) [g_i(t1) - g_i(t0)]`` with ``sigma`` held at its
+  end-of-step value.  It is accurate even where ``g'`` is singular (``t^(n-1)`` and
+  ``t^(-2/3)`` at ``t = 0``), and under constant stress it reproduces the closed-form
+  creep curve exactly for any step size.  The differences ``g(t1) - g(t0)`` are evaluated
+  without cancellation (``expm1``/``log1p``), so tiny steps late in a long creep phase
+  keep full relative accuracy.
+* **strain hardening**, :class:`BaileyNortonStrain` (Eq. 6): integrated exactly with the
+  substitution ``w = p^(1/n)`` (see the class), which also removes the singular rate at
+  ``p = 0``.
+* **general**, :class:`RateExpression` (Eq. 1): backward Euler,
+  ``phi = (t1 - t0) beta(sigma, p1, t1, T)``.
+
+Time ``t`` [s] is measured from the start of creep (the application of the load);
+``0 <= t0 <= t1`` is required.  ``t1 == t0`` is allowed and gives ``phi = 0`` (a purely
+elastic update, e.g. inside a short dynamic phase).
+
+Temperature
+-----------
+Every law accepts ``arrhenius=(Q, R)`` (or just ``Q``; ``R`` defaults to
+``8.314 J/(mol K)``): the *rate* -- for time-hardening laws the stress function ``F`` --
+is multiplied by ``theta = exp(-Q / (R T))`` with the temperature ``T`` in kelvin.  The
+factor is computed once, in :meth:`CreepLaw.rate_factor`, for all laws.  Note that under
+strain hardening this scales ``pdot`` at given ``p`` (so ``p(t)`` of Bailey--Norton scales
+as ``theta^n``), while under time hardening it scales ``p(t)`` itself -- the two
+hardening hypotheses differ when ``T`` varies, as they do for varying stress.
+
+Units
+-----
+Stresses in pascal, times in seconds, temperatures in kelvin, ``Q`` in J/mol; the unit of
+each coefficient is stated with the law.  Parameters are validated at construction;
+messages name the field, the value and the allowed range, e.g.
+``"creep.n = -1.0 is not allowed: need 0 < n < inf (stress exponent, -)"``.
+"""
+
+from __future__ import annotations
+
+import ast
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import numpy as np
+
+__all__ = [
+    "GAS_CONSTANT",
+    "CreepLaw",
+    "TimeHardeningLaw",
+    "Norton",
+    "BaileyNortonTime",
+    "BaileyNortonStrain",
+    "Andrade",
+    "Garofalo",
+    "RateExpression",
+]
+
+GAS_CONSTANT = 8.314
+"""Default molar gas constant R [J/(mol K)] of the Arrhenius factor."""
+
+Triple = tuple[np.ndarray, np.ndarray, np.ndarray]
+
+
+# --------------------------------------------------------------------------- checks
+def _real(name: str, value: object) -> float:
+    """Convert ``value`` to a float or raise ``ValueError`` naming ``name``."""
+    if isinstance(value, bool):
+        raise ValueError(f"{name} = {value!r} is not allowed: need a real number")
+    try:
+        return float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} = {value!r} is not allowed: need a real number") from None
+
+
+def _nonneg(name: str, value: object, unit: str) -> float:
+    v = _real(name, value)
+    if not (v >= 0.0 and math.isfinite(v)):
+        field_ = name.rsplit(".", 1)[-1]
+        raise ValueError(f"{name} = {v!r} is not allowed: need 0 <= {field_} < inf ({unit})")
+    return v
+
+
+def _positive(name: str, value: object, unit: str) -> float:
+    v = _real(name, value)
+    if not (v > 0.0 and math.isfinite(v)):
+        field_ = name.rsplit(".", 1)[-1]
+        raise ValueError(f"{name} = {v!r} is not allowed: need 0 < {field_} < inf ({unit})")
+    return v
+
+
+def _check_times(t0: float, t1: float) -> tuple[float, float]:
+    t0 = _real("t0", t0)
+    t1 = _real("t1", t1)
+    if not (t0 >= 0.0 and math.isfinite(t0)):
+        raise ValueError(
+            f"t0 = {t0!r} is not allowed: need 0 <= t0 < inf (time since the start of creep, s)"
+        )
+    if not (t1 >= t0 and math.isfinite(t1)):
+        raise ValueError(f"t1 = {t1!r} is not allowed: need t0 = {t0!r} <= t1 < inf (s)")
+    return t0, t1
+
+
+def check_temperature(T: Any, shape: tuple[int, ...] | None = None) -> np.ndarray | None:
+    """Validate a temperature field [K]: ``None`` or values with ``0 < T < inf``.
+
+    Returns ``None`` or a float array (broadcast to ``shape`` if given).  A bad value raises
+    ``ValueError`` naming its (flat) index.
+    """
+    if T is None:
+        return None
+    a = np.asarray(T, dtype=np.float64)
+    if shape is not None:
+        try:
+            a = np.broadcast_to(a, shape)
+        except ValueError:
+            raise ValueError(
+                f"T of shape {a.shape} is not allowed: need a scalar or shape {shape}"
+            ) from None
+    ok = (a > 0.0) & np.isfinite(a)
+    if not np.all(ok):
+        i = int(np.flatnonzero(~ok.ravel())[0]) if a.ndim else 0
+        val = float(a.ravel()[i]) if a.ndim else float(a)
+        raise ValueError(f"T[{i}] = {val!r} is not allowed: need 0 < T < inf (kelvin)")
+    return a
+
+
+def _pow(s: np.ndarray, m: float) -> tuple[np.ndarray, np.ndarray]:
+    """``s^m`` and its derivative ``m s^(m-1)`` for ``s >= 0`` (inf at 0 if ``m < 1``)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.power(s, m), m * np.power(s, m - 1.0)
+
+
+# ----------------------------------------------------------------------------- base
+@dataclass(frozen=True)
+class CreepLaw:
+    """Base of all creep laws: Arrhenius factor, argument checks, the engine interface.
+
+    Keyword-only fields shared by every law:
+
+    arrhenius:
+        ``None`` (default, no temperature dependence), an activation energy ``Q``
+        [J/mol], or a pair ``(Q, R)`` with the gas constant ``R`` [J/(mol K)] (default
+        :data:`GAS_CONSTANT`).  The rate is multiplied by ``exp(-Q / (R T))``.
+    name:
+        Prefix of validation messages (excluded from equality).
+    """
+
+    arrhenius: Any = field(default=None, kw_only=True)
+    name: str = field(default="creep", kw_only=True, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "name", str(self.name))
+        a = self.arrhenius
+        if a is not None:
+            if isinstance(a, (tuple, list)):
+                if len(a) not in (1, 2):
+                    raise ValueError(
+                        f"{self.name}.arrhenius = {a!r} is not allowed: need Q or (Q, R)"
+                    )
+                Q, R = (a[0], GAS_CONSTANT) if len(a) == 1 else (a[0], a[1])
+            else:
+                Q, R = a, GAS_CONSTANT
+            Q = _nonneg(f"{self.name}.arrhenius.Q", Q, "activation energy, J/mol")
+            R = _positive(f"{self.name}.arrhenius.R", R, "gas constant, J/(mol K)")
+            object.__setattr__(self, "arrhenius", (Q, R))
+        self._validate()
+
+    def _validate(self) -> None:  # pragma: no cover - overridden
+        pass
+
+    # ---------------------------------------------------------------- temperature
+    def rate_factor(self, T: Any = None) -> np.ndarray | float:
+        """``theta = exp(-Q / (R T))`` (or ``1.0`` without ``arrhenius``); ``T`` in kelvin.
+
+        The single place where temperature enters a law's rate.
+        """
+        if self.arrhenius is None:
+            return 1.0
+        if T is None:
+            raise ValueError(
+                f"T = None is not allowed: {self.name} has an Arrhenius factor "
+                "and needs the temperature T (kelvin)"
+            )
+        Tk = check_temperature(T)
+        Q, R = self.arrhenius
+        return np.exp(-Q / (R * Tk))
+
+    # ------------------------------------------------------------------ interface
+    def increment(
+        self,
+        sigma: Any,
+        p1: Any,
+        t0: float,
+        t1: float,
+        T: Any = None,
+        p0: Any = None,
+    ) -> Triple:
+        """Implicit increment of ``p`` over ``[t0, t1]`` at end-of-step values.
+
+        Parameters
+        ----------
+        sigma:
+            End-of-step von Mises stress [Pa], shape ``(N,)`` (negative values are
+            clipped to 0).
+        p1:
+            End-of-step equivalent creep strain ``p0 + dp`` [-], shape ``(N,)``.
+        t0, t1:
+            Step start and end [s] since the start of creep, ``0 <= t0 <= t1``.
+        T:
+            Temperature [K], scalar or ``(N,)``; needed only with ``arrhenius`` or an
+            expression that uses ``T``.
+        p0:
+            Start-of-step ``p`` [-]; required by :class:`BaileyNortonStrain` (which
+            integrates from it exactly), ignored by the other laws.
+
+        Returns
+        -------
+        (phi, dphi_dsigma, dphi_dp)
+            ``phi`` [-], ``d phi / d sigma`` [1/Pa] and ``d phi / d p1`` [-], each ``(N,)``.
+        """
+        t0, t1 = _check_times(t0, t1)
+        s = np.maximum(np.asarray(sigma, dtype=np.float64), 0.0)
+        p1a = np.asarray(p1, dtype=np.float64)
+        s, p1a = np.broadcast_arrays(s, p1a)
+        theta = self.rate_factor(T)
+        return self._increment(s, p1a, p0, t0, t1, T, theta)
+
+    def rate(self, sigma: Any, p: Any, t: float, T: Any = None) -> np.ndarray:
+        """Instantaneous equivalent creep rate ``pdot`` [1/s] at ``(sigma, p, t, T)``."""
+        t, _ = _check_times(t, t)
+        s = np.maximum(np.asarray(sigma, dtype=np.float64), 0.0)
+        pa = np.asarray(p, dtype=np.float64)
+        s, pa = np.broadcast_arrays(s, pa)
+        theta = self.rate_factor(T)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return self._rate(s, pa, t, T, theta)
+
+    def _increment(self, s, p1, p0, t0, t1, T, theta) -> Triple:  # pragma: no cover
+        raise NotImplementedError
+
+    def _rate(self, s, p, t, T, theta) -> np.ndarray:  # pragma: no cover
+        raise NotImplementedError
+
+
+# ------------------------------------------------------------------ time hardening
+@dataclass(frozen=True)
+class TimeHardeningLaw(CreepLaw):
+    """``pdot = theta(T) sum_i F_i(sigma) g_i'(t)``, integrated exactly in time.
+
+    Subclasses supply :meth:`_terms` (``F_i`` and ``dF_i/dsigma``), :meth:`_dg`
+    (``g_i(t1) - g_i(t0)``, free of cancellation) and :meth:`_gdot` (``g_i'(t)``).
+    ``phi = theta sum_i F_i(sigma) [g_i(t1) - g_i(t0)]``, ``dphi_dp = 0``.
+    """
+
+    def _terms(self, s: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
+        raise NotImplementedError  # pragma: no cover
+
+    def _dg(self, t0: float, t1: float) -> list[float]:
+        raise NotImplementedError  # pragma: no cover
+
+    def _gdot(self, t: float) -> list[float]:
+        raise NotImplementedError  # pragma: no cover
+
+    def _increment(self, s, p1, p0, t0, t1, T, theta) -> Triple:
+        phi = np.zeros_like(s)
+        dphi = np.zeros_like(s)
+        for (F, dF), dg in zip(self._terms(s), self._dg(t0, t1)):
+            if dg != 0.0:
+                phi = phi + F * dg
+                dphi = dphi + dF * dg
+        return phi * theta, dphi * theta, np.zeros_like(s)
+
+    def _rate(self, s, p, t, T, theta) -> np.ndarray:
+        out = np.zeros_like(s)
+        for (F, _), gd in zip(self._terms(s), self._gdot(t)):
+            out = out + F * gd
+        return out * theta
+
+
+def _dpow(t0: float, t1: float, n: float) -> float:
+    """``t1^n - t0^n`` without cancellation for ``0 <= t0 <= t1``."""
+    if t1 == t0:
+        return 0.0
+    if t0 == 0.0:
+        return t1**n
+    return t0**n * math.expm1(n * math.log1p((t1 - t0) / t0))
+
+
+@dataclass(frozen=True)
+class Norton(TimeHardeningLaw):
+    """Norton steady creep ``pdot = A sigma^n`` (secondary creep, no hardening).
+
+    Parameters
+    ----------
+    A:
+        Coefficient [Pa^-n s^-1], ``0 <= A < inf`` (``A = 0``: no creep).
+    n:
+        Stress exponent [-], ``0 < n < inf`` (typically 3--8 for metals).
+    """
+
+    A: float
+    n: float
+
+    def _validate(self) -> None:
+        object.__setattr__(self, "A", _nonneg(f"{self.name}.A", self.A, "Pa^-n s^-1"))
+        object.__setattr__(self, "n", _positive(f"{self.name}.n", self.n, "stress exponent, -"))
+
+    def _terms(self, s):
+        F, dF = _pow(s, self.n)
+        return [(self.A * F, self.A * dF)]
+
+    def _dg(self, t0, t1):
+        return [t1 - t0]
+
+    def _gdot(self, t):
+        return [1.0]
+
+
+@dataclass(frozen=True)
+class BaileyNortonTime(TimeHardeningLaw):
+    """Bailey--Norton law, time-hardening form (paper Eqs. 4--5).
+
+    ``eps_c = A sigma^m t^n``; rate ``pdot = A sigma^m n t^(n-1)``, integrated exactly:
+    ``phi = A sigma^m (t1^n - t0^n)`` (no difficulty with the singular rate at ``t = 0``
+    for ``n < 1``).
+
+    Parameters
+    ----------
+    A:
+        Coefficient [Pa^-m s^-n], ``0 <= A < inf``.
+    m:
+        Stress exponent [-], ``0 < m < inf``.
+    n:
+        Time exponent [-], ``0 < n < inf`` (``n < 1``: primary creep; ``n = 1``: Norton).
+    """
+
+    A: float
+    m: float
+    n: float
+
+    def _validate(self) -> None:
+        object.__setattr__(self, "A", _nonneg(f"{self.name}.A", self.A, "Pa^-m s^-n"))
+        object.__setattr__(self, "m", _positive(f"{self.name}.m", self.m, "stress exponent, -"))
+        object.__setattr__(self, "n", _positive(f"{self.name}.n", self.n, "time exponent, -"))
+
+    def _terms(self, s):
+        F, dF = _pow(s, self.m)
+        return [(self.A * F, self.A * dF)]
+
+    def _dg(self, t0, t1):
+        return [_dpow(t0, t1, self.n)]
+
+    def _gdot(self, t):
+        if t > 0 or self.n >= 1.0:
+            return [self.n * float(t) ** (self.n - 1.0)]
+        return [np.inf]  # t^(n-1) at t = 0 for n < 1
+
+
+@dataclass(frozen=True)
+class Andrade(TimeHardeningLaw):
+    """Andrade's creep law (paper Eq. 2) in time-hardening form.
+
+    The paper writes the total strain under constant load as
+    ``eps = eps0 (1 + beta t^(1/3)) e^(kappa t)`` with ``eps0`` the instantaneous strain on
+    loading.  We read ``eps0 = sigma / E`` (the elastic strain under the equivalent stress)
+    and take the **creep** strain as the growth beyond it:
+
+        ``eps_c(t) = (sigma / E) [(1 + beta t^(1/3)) e^(kappa t) - 1]``,
+
+    so ``eps_c(0) = 0`` and the elastic part is not counted twice (the engine already
+    carries it in ``D``).  ``beta`` describes the transient (``t^(1/3)``) creep, ``kappa``
+    the exponential (accelerating) extension.  Time hardening: ``F = sigma / E``,
+    ``g(t) = (1 + beta t^(1/3)) e^(kappa t) - 1``, ``phi = F [g(t1) - g(t0)]``.
+
+    Parameters
+    ----------
+    beta:
+        Transient coefficient [s^(-1/3)], ``0 <= beta < inf``.
+    kappa:
+        Exponential coefficient [1/s], ``0 <= kappa < inf``.
+    E:
+        Modulus defining ``eps0 = sigma / E`` [Pa], ``0 < E < inf`` (normally the Young's
+        modulus of the elastic material).
+    """
+
+    beta: float
+    kappa: float
+    E: float
+
+    def _validate(self) -> None:
+        object.__setattr__(self, "beta", _nonneg(f"{self.name}.beta", self.beta, "s^(-1/3)"))
+        object.__setattr__(self, "kappa", _nonneg(f"{self.name}.kappa", self.kappa, "1/s"))
+        object.__setattr__(self, "E", _positive(f"{self.name}.E", self.E, "modulus, Pa"))
+
+    def _terms(self, s):
+        return [(s / self.E, np.full_like(s, 1.0 / self.E))]
+
+    def _dg(self, t0, t1):
+        if t1 == t0:
+            return [0.0]
+        b, k = self.beta, self.kappa
+        c0, c1 = t0 ** (1.0 / 3.0), t1 ** (1.0 / 3.0)
+        # t1^(1/3) - t0^(1/3) = (t1 - t0) / (t1^(2/3) + t1^(1/3) t0^(1/3) + t0^(2/3))
+        dc = (t1 - t0) / (c1 * c1 + c1 * c0 + c0 * c0)
+        # g(t1) - g(t0) = e^(k t0) [(1 + b c1) expm1(k dt) + b (c1 - c0)]
+        return [math.exp(k * t0) * ((1.0 + b * c1) * math.expm1(k * (t1 - t0)) + b * dc)]
+
+    def _gdot(self, t):
+        b, k = self.beta, self.kappa
+        c = t ** (1.0 / 3.0)
+        transient = (b / 3.0) / (c * c) if t > 0 else (np.inf if b > 0 else 0.0)
+        return [math.exp(k * t) * (transient + k * (1.0 + b * c))]
+
+
+@dataclass(frozen=True)
+class Garofalo(TimeHardeningLaw):
+    """Garofalo's law (paper Eq. 3) without the instantaneous strain, time hardening.
+
+    ``eps_c = eps_t(sigma) (1 - e^(-r t)) + epsdot_s(sigma) t`` with the transient limit
+    ``eps_t = C_t sigma^q`` and the steady rate ``epsdot_s = C_s sigma^n``.
+
+    Parameters
+    ----------
+    C_t:
+        Transient coefficient [Pa^-q], ``0 <= C_t < inf``.
+    q:
+        Transient stress exponent [-], ``0 < q < inf``.
+    r:
+        Ratio of transient creep rate to transient creep strain [1/s], ``0 <= r < inf``.
+    C_s:
+        Steady-state coefficient [Pa^-n s^-1], ``0 <= C_s < inf``.
+    n:
+        Steady-state stress exponent [-], ``0 < n < inf``.
+    """
+
+    C_t: float
+    q: float
+    r: float
+    C_s: float
+    n: float
+
+    def _validate(self) -> None:
+        pre = self.name
+        object.__setattr__(self, "C_t", _nonneg(f"{pre}.C_t", self.C_t, "Pa^-q"))
+        object.__setattr__(self, "q", _positive(f"{pre}.q", self.q, "stress exponent, -"))
+        object.__setattr__(self, "r", _nonneg(f"{pre}.r", self.r, "1/s"))
+        object.__setattr__(self, "C_s", _nonneg(f"{pre}.C_s", self.C_s, "Pa^-n s^-1"))
+        object.__setattr__(self, "n", _positive(f"{pre}.n", self.n, "stress exponent, -"))
+
+    def _terms(self, s):
+        Ft, dFt = _pow(s, self.q)
+        Fs, dFs = _pow(s, self.n)
+        return [(self.C_t * Ft, self.C_t * dFt), (self.C_s * Fs, self.C_s * dFs)]
+
+    def _dg(self, t0, t1):
+        # (1 - e^(-r t1)) - (1 - e^(-r t0)) = e^(-r t0) (-expm1(-r dt))
+        return [math.exp(-self.r * t0) * -math.expm1(-self.r * (t1 - t0)), t1 - t0]
+
+    def _gdot(self, t):
+        return [self.r * math.exp(-self.r * t), 1.0]
+
+
+# ---------------------------------------------------------------- strain hardening
+@dataclass(frozen=True)
+class BaileyNortonStrain(CreepLaw):
+    """Bailey--Norton law, strain-hardening form (paper Eq. 6).
+
+    ``pdot = theta A^(1/n) n sigma^(m/n) p^(1 - 1/n)``.
+
+    Integration (the ``p = 0`` start)
+        For ``n < 1`` the rate is singular at ``p = 0`` and backward Euler is badly
+        inaccurate on the first step (it gives ``n^n`` times the true increment).  We use
+        the exact substitution ``w = p^(1/n)``, for which the law reads
+        ``wdot = theta A^(1/n) sigma^(m/n)`` -- independent of ``p``.  With ``sigma`` at
+        its end-of-step value over the step (the implicit assumption of the engine):
+
+            ``p1 = (p0^(1/n) + theta A^(1/n) sigma^(m/n) (t1 - t0))^n``,
+            ``phi = p1 - p0``,  ``dphi_dp = 0``.
+
+        This is regular at ``p0 = 0`` (first step from virgin material:
+        ``phi = theta^n A sigma^m (t1 - t0)^n``, exactly the time-hardening solution), is
+        exact for any step under constant stress, and needs ``p0`` (passed by the engine).
+
+    Parameters
+    ----------
+    A:
+        Coefficient [Pa^-m s^-n], ``0 <= A < inf`` (the ``A`` of Eq. 4).
+    m:
+        Stress exponent [-], ``0 < m < inf``.
+    n:
+        Time exponent [-], ``0 < n < inf``.
+    """
+
+    A: float
+    m: float
+    n: float
+
+    def _validate(self) -> None:
+        object.__setattr__(self, "A", _nonneg(f"{self.name}.A", self.A, "Pa^-m s^-n"))
+        object.__setattr__(self, "m", _positive(f"{self.name}.m", self.m, "stress exponent, -"))
+        object.__setattr__(self, "n", _positive(f"{self.name}.n", self.n, "time exponent, -"))
+
+    def _increment(self, s, p1, p0, t0, t1, T, theta) -> Triple:
+        if p0 is None:
+            raise ValueError(
+                f"p0 = None is not allowed: {self.name} (strain-hardening Bailey-Norton) "
+                "integrates from the start-of-step creep strain p0"
+            )
+        p0a = np.broadcast_to(np.asarray(p0, dtype=np.float64), s.shape)
+        if np.any(p0a < 0):
+            i = int(np.flatnonzero(p0a < 0)[0])
+            raise ValueError(f"p0[{i}] = {float(p0a[i])!r} is not allowed: need p0 >= 0")
+        n, m = self.n, self.m
+        dt = t1 - t0
+        coef = theta * self.A ** (1.0 / n) * dt  # w-rate per sigma^(m/n), times dt
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            sp, dsp = _pow(s, m / n)
+            dw = coef * sp  # increment of w = p^(1/n)
+            w0 = np.power(p0a, 1.0 / n)
+            w1 = w0 + dw
+            # phi = w1^n - w0^n without cancellation
+            pos = p0a > 0
+            ratio = np.where(pos, dw / np.where(pos, w0, 1.0), 0.0)
+            phi = np.where(pos, p0a * np.expm1(n * np.log1p(ratio)), np.power(dw, n))
+            dphi = n * np.power(w1, n - 1.0) * coef * dsp
+            # sigma = 0 with p0 = 0: use the limit d/dsigma (coef^n sigma^m)
+            dphi = np.where((w1 == 0.0), (coef**n) * m * np.power(s, m - 1.0), dphi)
+        if np.ndim(dt) == 0 and dt == 0.0:
+            phi = np.zeros_like(s)
+            dphi = np.zeros_like(s)
+        return phi, dphi, np.zeros_like(s)
+
+    def _rate(self, s, p, t, T, theta) -> np.ndarray:
+        n = self.n
+        return theta * self.A ** (1.0 / n) * n * np.power(s, self.m / n) * np.power(p, 1.0 - 1.0 / n)
+
+
+# ---------------------------------------------------------------- user expression
+_FUNCTIONS = ("sin", "cos", "exp", "log", "sqrt", "tanh", "sinh", "cosh", "Abs", "Min", "Max")
+_VARIABLES = ("sigma", "p", "t", "T")
+
+
+def _to_sympy(text: str, symbols: Mapping[str, Any], prefix: str):
+    """Translate ``text`` to a sympy expression through a whitelist of AST nodes."""
+    import sympy
+
+    funcs = {name: getattr(sympy, name) for name in _FUNCTIONS}
+    try:
+        tree = ast.parse(text.strip(), mode="eval")
+    except SyntaxError as exc:
+        raise ValueError(
+            f"{prefix}.text = {text!r} is not allowed: not a valid expression ({exc.msg})"
+        ) from None
+
+    unknown: list[str] = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Name) and node.id not in symbols and node.id not in funcs:
+            if node.id not in unknown:
+                unknown.append(node.id)
+    if unknown:
+        allowed = ", ".join(list(symbols) + list(funcs))
+        raise ValueError(
+            f"{prefix}.text = {text!r} is not allowed: unknown name(s) "
+            f"{', '.join(repr(u) for u in unknown)}; allowed names are {allowed}"
+        )
+
+    binops = {
+        ast.Add: lambda a, b: a + b,
+        ast.Sub: lambda a, b: a - b,
+        ast.Mult: lambda a, b: a * b,
+        ast.Div: lambda a, b: a / b,
+        ast.Pow: lambda a, b: a**b,
+        ast.BitXor: lambda a, b: a**b,  # "^" as power, as sympy's parser does
+    }
+
+    def bad(node: ast.AST, what: str) -> ValueError:
+        seg = ast.get_source_segment(text.strip(), node) or type(node).__name__
+        return ValueError(f"{prefix}.text = {text!r} is not allowed: {what} {seg!r}")
+
+    def conv(node: ast.AST):
+        if isinstance(node, ast.Expression):
+            return conv(node.body)
+        if isinstance(node, ast.Constant):
+            v = node.value
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                raise bad(node, "only real numbers are allowed as constants, not")
+            return sympy.Integer(v) if isinstance(v, int) else sympy.Float(v)
+        if isinstance(node, ast.Name):
+            if node.id in symbols:
+                return symbols[node.id]
+            raise bad(node, "a function name needs arguments:")
+        if isinstance(node, ast.BinOp) and type(node.op) in binops:
+            return binops[type(node.op)](conv(node.left), conv(node.right))
+        if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd)):
+            v = conv(node.operand)
+            return -v if isinstance(node.op, ast.USub) else v
+        if isinstance(node, ast.Call):
+            if not (isinstance(node.func, ast.Name) and node.func.id in funcs):
+                raise bad(node, "unsupported call")
+            if node.keywords:
+                raise bad(node, "keyword arguments are not allowed in")
+            nargs = len(node.args)
+            name = node.func.id
+            if (name in ("Min", "Max") and nargs < 1) or (name not in ("Min", "Max") and nargs != 1):
+                raise bad(node, "wrong number of arguments in")
+            return funcs[name](*[conv(a) for a in node.args])
+        raise bad(node, "unsupported syntax")
+
+    return conv(tree)
+
+
+def _lambdify(args, expr) -> Callable:
+    """``sympy.lambdify`` to numpy, with element-wise ``Min``/``Max``.
+
+    (numpy's printer maps ``Min``/``Max`` to ``amin``/``amax`` of a tuple, which fails when
+    scalars and arrays are mixed; we route them to ``numpy.minimum``/``maximum``.)
+    """
+    import functools
+
+    import sympy
+
+    vmin, vmax = sympy.Function("_elementwise_min"), sympy.Function("_elementwise_max")
+    expr = expr.replace(sympy.Min, lambda *a: vmin(*a)).replace(sympy.Max, lambda *a: vmax(*a))
+    table = {
+        "_elementwise_min": lambda *a: functools.reduce(np.minimum, a),
+        "_elementwise_max": lambda *a: functools.reduce(np.maximum, a),
+    }
+    return sympy.lambdify(args, expr, modules=[table, "numpy"])
+
+
+@dataclass(frozen=True)
+class RateExpression(CreepLaw):
+    """User creep-rate law ``pdot = beta(sigma, p, t, T)`` (paper Eq. 1), backward Euler.
+
+    Parameters
+    ----------
+    text:
+        Expression in the variables ``sigma`` (von Mises stress, Pa), ``p`` (equivalent
+        creep strain, -), ``t`` (time since the start of creep, s), ``T`` (temperature,
+        K) and the names in ``parameters``; numbers; ``+ - * / **`` (``^`` is read as
+        ``**``); and the functions ``sin cos exp log sqrt tanh sinh cosh Abs Min Max``.
+        Nothing else is accepted (no attributes, indexing, other functions): unknown
+        names raise ``ValueError`` naming them.  Example: ``"A * sigma**n * exp(-p/p_s)"``.
+    parameters:
+        Mapping of parameter names (identifiers other than the variables and function
+        names) to finite real values; substituted before differentiation.
+
+    Integration: ``phi = dt beta(sigma, p1, t1, T)`` with ``d phi/d sigma`` and
+    ``d phi/d p`` from sympy's symbolic derivatives, compiled with ``lambdify`` to numpy
+    (first order in time; prefer a closed-form law where one exists).
+    """
+
+    text: str
+    parameters: Mapping[str, float] = field(default_factory=dict, hash=False)
+
+    def _validate(self) -> None:
+        import sympy
+
+        pre = self.name
+        if not isinstance(self.text, str) or not self.text.strip():
+            raise ValueError(f"{pre}.text = {self.text!r} is not allowed: need a non-empty string")
+        if not isinstance(self.parameters, Mapping):
+            raise ValueError(
+                f"{pre}.parameters = {self.parameters!r} is not allowed: need a mapping name -> value"
+            )
+        params: dict[str, float] = {}
+        for key, val in self.parameters.items():
+            if not (isinstance(key, str) and key.isidentifier()):
+                raise ValueError(
+                    f"{pre}.parameters key {key!r} is not allowed: need an identifier"
+                )
+            if key in _VARIABLES or key in _FUNCTIONS:
+                raise ValueError(
+                    f"{pre}.parameters key {key!r} is not allowed: it is a reserved name "
+                    f"(variables {', '.join(_VARIABLES)}; functions {', '.join(_FUNCTIONS)})"
+                )
+            v = _real(f"{pre}.parameters[{key!r}]", val)
+            if not math.isfinite(v):
+                raise ValueError(
+                    f"{pre}.parameters[{key!r}] = {v!r} is not allowed: need a finite real number"
+                )
+            params[key] = v
+        object.__setattr__(self, "parameters", params)
+
+        syms = {name: sympy.Symbol(name, real=True) for name in _VARIABLES}
+        table: dict[str, Any] = dict(syms)
+        table.update({k: sympy.Symbol(k, real=True) for k in params})
+        expr = _to_sympy(self.text, table, pre)
+        expr = expr.subs({table[k]: sympy.Float(v) for k, v in params.items()})
+        s, p, t, T = (syms[v] for v in _VARIABLES)
+        args = (s, p, t, T)
+        d_s = sympy.diff(expr, s)
+        d_p = sympy.diff(expr, p)
+        object.__setattr__(self, "_expr", expr)
+        object.__setattr__(self, "_uses_T", T in expr.free_symbols)
+        for attr, e in (("_f", expr), ("_fs", d_s), ("_fp", d_p)):
+            object.__setattr__(self, attr, _lambdify(args, e))
+
+    @property
+    def expression(self):
+        """The parsed sympy expression (parameters substituted)."""
+        return self._expr  # type: ignore[attr-defined]
+
+    def _eval(self, fn: Callable, s, p, t, T) -> np.ndarray:
+        if self._uses_T and T is None:  # type: ignore[attr-defined]
+            raise ValueError(
+                f"T = None is not allowed: {self.name}.text = {self.text!r} uses T (kelvin)"
+            )
+        Tv = np.nan if T is None else np.asarray(T, dtype=np.float64)
+        with np.errstate(all="ignore"):
+            val = fn(s, p, float(t), Tv)
+        return np.array(np.broadcast_to(np.asarray(val, dtype=np.float64), s.shape))
+
+    def _increment(self, s, p1, p0, t0, t1, T, theta) -> Triple:
+        dt = t1 - t0
+        if dt == 0.0:
+            z = np.zeros_like(s)
+            return z, z.copy(), z.copy()
+        f = self._eval(self._f, s, p1, t1, T)  # type: ignore[attr-defined]
+        fs = self._eval(self._fs, s, p1, t1, T)  # type: ignore[attr-defined]
+        fp = self._eval(self._fp, s, p1, t1, T)  # type: ignore[attr-defined]
+        c = dt * theta
+        return c * f, c * fs, c * fp
+
+    def _rate(self, s, p, t, T, theta) -> np.ndarray:
+        return theta * self._eval(self._f, s, p, t, T)  # type: ignore[attr-defined]
