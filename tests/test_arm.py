@@ -150,3 +150,23 @@ def test_failed_run_keeps_last_good_state(tmp_path):
     assert 0.1 < summary["t_final"] < 0.2
     assert data[-1, 0] == pytest.approx(summary["t_final"])
     assert np.all(np.isfinite(data))
+
+
+def test_thermal_gradient_sag_matches_the_full_fe_solution(tmp_path):
+    """A held link (θ = 0, no gravity) with T = 400 K − 2000 K/m · y, started quasi-static:
+    the modal tip deflection stays at the full finite-element static solution of the
+    clamped link under the same thermal load (independent direct solve; 1 % of it)."""
+    overrides = ["bodies.0.joint.angle=\"0\"", "bodies.0.joint.rate=", "gravity=[0.0, 0.0, 0.0]",
+                 "bodies.0.material.alpha=1.2e-5", "bodies.0.temperature.kind=\"linear\"",
+                 "bodies.0.temperature.value=400.0", "bodies.0.temperature.gradient=[0.0, -2000.0, 0.0]",
+                 "simulation.initial=\"quasi_static\"", "simulation.t_end=0.01"]
+    plan, summary, s = run_scene(tmp_path, *overrides)
+    assert "thermal load f_T (Eq. 12)" in summary["active_terms"]
+    import ufl
+
+    body = build_body(plan.bodies[0], MPI.COMM_SELF, Timer())
+    X = ufl.SpatialCoordinate(body.mesh)
+    u = body.solve_static(body.eigenstrain_load_form(body.thermal_stress(400.0 - 293.15 - 2000.0 * X[1])))
+    reference = body.tip_average(u)[1]
+    print(f"thermal tip deflection {s['tip_uy'][-1]:.6e} m, full FE {reference:.6e} m")
+    assert np.abs(s["tip_uy"] - reference).max() < 0.01 * abs(reference)

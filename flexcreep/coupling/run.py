@@ -20,8 +20,10 @@ from mpi4py import MPI
 from flexcreep.fem._compat import DOLFINX_VERSION
 from flexcreep.fem.body import BodyModel, FlexibleBody
 from flexcreep.fem.mesh import LinkGeometry, MeshSpec, link_mesh, msh_path
+from flexcreep.fem.quadrature import QuadratureBridge
 from flexcreep.io.probes import ProbeSeries
 from flexcreep.io.xdmf import BodyXDMF
+from flexcreep.materials.thermal import TemperatureField, normal_eigenstrain
 from flexcreep.multibody.integrators import GeneralizedAlpha, State
 from flexcreep.multibody.motion import PrescribedAngle
 from flexcreep.multibody.system import SwingingLink
@@ -37,6 +39,8 @@ class BodyPlan:
     motion: PrescribedAngle
     geometric_stiffening: bool = False
     stiffening_states: tuple[str, ...] = ()  # the unit load states its scene excites
+    temperature: TemperatureField | None = None
+    thermal_shock: bool = False
 
 
 @dataclass
@@ -89,6 +93,30 @@ def build_body(plan: BodyPlan, comm: MPI.Comm, timer: Timer) -> FlexibleBody:
     return body
 
 
+def eigenstrain_load(body: FlexibleBody, plan: BodyPlan):
+    """The modal load Φᵀ f_T(t) of the body's thermal eigenstrain (Eq. 12, with the
+    thermal shock of Eq. 15 when asked), from the quadrature bridge: a constant vector for
+    a steady field, else a function of t; None without temperature."""
+    field = plan.temperature
+    if field is None:
+        return None
+    bridge = QuadratureBridge(body)
+    material, model = plan.model.material, body.element_model
+    D = material.D(model)
+    total_volume = bridge.comm.allreduce(bridge.weights.sum())
+
+    def load(t: float) -> np.ndarray:
+        T = field(bridge.X, t)
+        strain = T - field.reference
+        if plan.thermal_shock:
+            T_av = bridge.comm.allreduce(bridge.weights @ T) / total_volume
+            strain = strain + (T_av - T)
+        eps = normal_eigenstrain(model, material.nu, material.alpha * strain)
+        return bridge.modal_load(eps @ D.T)
+
+    return load(0.0) if field.steady else load
+
+
 def probe_columns(dim: int) -> list[str]:
     tip = [f"tip_u{c}" for c in "xyz"[:dim]]
     return tip + ["joint_torque", "joint_Fx", "joint_Fy", "energy_kinetic", "energy_strain",
@@ -107,7 +135,9 @@ def run(plan: RunPlan, out: Path, comm: MPI.Comm = MPI.COMM_WORLD, progress: boo
     body = build_body(bplan, comm, timer)
     with timer.phase("assembly"):
         reduced = body.reduce(bplan.n_modes, bplan.stiffening_states)
-    system = SwingingLink(reduced, bplan.motion, plan.gravity)
+    with timer.phase("assembly"):
+        load = eigenstrain_load(body, bplan)
+    system = SwingingLink(reduced, bplan.motion, plan.gravity, load)
     integrator = GeneralizedAlpha(plan.rho_inf, plan.dt, rtol=plan.newton_rtol)
     n = reduced.n_modes
     q0 = system.initial_deflection(plan.initial, 0.0)

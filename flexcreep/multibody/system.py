@@ -48,8 +48,11 @@ class SwingingLink:
     per-step work is a handful of n × n products.
     """
 
-    def __init__(self, body: ReducedBody, motion: PrescribedAngle, gravity: np.ndarray):
+    def __init__(self, body: ReducedBody, motion: PrescribedAngle, gravity: np.ndarray, eigenstrain_load=None):
+        """``eigenstrain_load``: the modal load Φᵀ f_T of thermal/creep eigenstrains (Eq. 85),
+        a constant (n,) array or a function of t returning one; None for none."""
         self.body = body
+        self.eigenstrain_load = eigenstrain_load
         self.terms = ModalBodyTerms(body)
         self.motion = motion
         self.gravity = np.zeros(3)
@@ -89,6 +92,9 @@ class SwingingLink:
         if self._gravity_stiffens:
             stiff = stiff - np.tensordot(g_body, self._K_accel, axes=1)
         load = accel * self._load_Z + (rate * rate) * self._load_ZZ - self._Ct @ g_body
+        if self.eigenstrain_load is not None:
+            f_T = self.eigenstrain_load
+            load = load - (f_T(t) if callable(f_T) else f_T)
         R = self.terms.M @ qdd + damping @ v + stiff @ q + load
         return R, self.terms.M, damping, stiff
 
@@ -128,6 +134,14 @@ class SwingingLink:
             return self.quasi_static_deflection(t)
         raise ValueError(f"simulation.initial = {kind!r}: need rest, static_gravity or quasi_static")
 
+    def strain_energy(self, t, q) -> float:
+        """½ηᵀKη − f_T·η: with eigenstrains, ½∫(ε − ε*)ᵀD(ε − ε*) dV up to a constant."""
+        energy = 0.5 * (q @ self.body.K @ q)
+        if self.eigenstrain_load is not None:
+            f_T = self.eigenstrain_load
+            energy -= (f_T(t) if callable(f_T) else f_T) @ q
+        return energy
+
     def diagnostics(self, t, q, v, qdd) -> Diagnostics:
         """Joint loads and energies from the same unit-rate matrices (no 4-index work).
 
@@ -152,6 +166,6 @@ class SwingingLink:
             joint_force=force,
             joint_torque=float(torque),
             kinetic=0.5 * rate * rate * inertia + rate * (r @ v) + 0.5 * (v @ self.terms.M @ v),
-            strain=0.5 * (q @ b.K @ q),
+            strain=self.strain_energy(t, q),
             gravity=-(g_body @ first),
         )

@@ -9,6 +9,7 @@ from flexcreep.coupling.run import BodyPlan, RunPlan
 from flexcreep.fem.body import BodyModel
 from flexcreep.fem.mesh import LinkGeometry, MeshSpec
 from flexcreep.materials.elastic import IsotropicElastic
+from flexcreep.materials.thermal import TemperatureField
 from flexcreep.multibody.motion import PrescribedAngle
 from flexcreep.multibody.stiffening import revolute_z_states
 
@@ -45,8 +46,13 @@ def _body(b: dict, index: int, parameters: dict, gravity: np.ndarray) -> BodyPla
     motion = PrescribedAngle.from_scene(angle=joint["angle"], rate=joint["rate"], angle0=joint["angle0"],
                                         parameters=parameters, field=f"bodies[{index}].joint")
     stiffening = b["geometric_stiffening"]
+    temp = b["temperature"]
+    temperature = None if temp["kind"] == "none" else TemperatureField(
+        kind=temp["kind"], value=temp["value"], reference=temp["reference"], gradient=tuple(temp["gradient"]),
+        expression=temp["expression"], name=f"bodies[{index}].temperature")
     return BodyPlan(b["name"], geometry, mesh, model, b["modes"]["count"], motion, stiffening,
-                    stiffening_states(b, motion, gravity) if stiffening else ())
+                    stiffening_states(b, motion, gravity) if stiffening else (),
+                    temperature=temperature, thermal_shock=temp["thermal_shock"])
 
 
 def stiffening_states(b: dict, motion: PrescribedAngle, gravity: np.ndarray) -> tuple[str, ...]:
@@ -75,6 +81,9 @@ def active_terms(bodies: list[BodyPlan], gravity: np.ndarray) -> dict[str, str]:
             terms["Euler (α̃ w)"] = f"θ̈ = {accel} on {b.name!r}"
         if b.model.tip_mass > 0:
             terms["tip mass"] = f"{b.model.tip_mass} kg on {b.name!r}"
+        if b.temperature is not None:
+            terms["thermal load f_T (Eq. 12)"] = f"{b.temperature.kind} temperature on {b.name!r}" + (
+                ", with thermal shock (Eq. 15)" if b.thermal_shock else "")
         if b.stiffening_states:
             terms["geometric stiffening K_σ"] = f"unit states {', '.join(b.stiffening_states)} on {b.name!r}"
     if np.any(gravity != 0):

@@ -120,6 +120,20 @@ FIELDS: tuple[Field, ...] = (
           "plane_stress", choices=("plane_stress", "plane_strain"), bad=("3d",)),
     Field(B + "tip_mass", "float", "Point mass at the tip, smeared uniformly over the tip face.", 0.0,
           check=non_negative, unit="kg", bad=(-10.0,), allowed="≥ 0"),
+    Field(B + "temperature.kind", "str", "Temperature field of the body: `none` (no thermal strain), "
+          "`uniform` (`value`), `linear` (`value` + `gradient`·X) or `expression` (of x, y, z, t).",
+          "none", choices=("none", "uniform", "linear", "expression"), bad=("radial",)),
+    Field(B + "temperature.value", "float", "Uniform temperature, or the value at X = 0 for `linear`.",
+          293.15, check=positive, unit="K", bad=(-10.0,), allowed="> 0"),
+    Field(B + "temperature.reference", "float", "Stress-free (assembly) temperature T_ref.", 293.15,
+          check=positive, unit="K", bad=(0.0,), allowed="> 0"),
+    Field(B + "temperature.gradient", "floats", "∇T for `linear` (3 components, body frame).",
+          [0.0, 0.0, 0.0], check=lambda v: None if len(v) == 3 and all(map(math.isfinite, v)) else
+          "3 finite components", unit="K/m", bad=([1.0, 2.0],), allowed="3 finite components"),
+    Field(B + "temperature.expression", "str", "T(x, y, z, t) for `expression` (functions: sin cos exp "
+          "log sqrt tanh Abs Min Max pi).", None, unit="K", bad=("300 + q*x",)),
+    Field(B + "temperature.thermal_shock", "bool", "Add the thermal-shock strain of Eq. 15, "
+          "α (T_av − T) with T_av the body's volume-average temperature.", False, bad=("yes",)),
     Field(B + "geometric_stiffening", "bool", "Add the geometric stiffness K_σ of the rigid-body "
           "inertia and gravity stresses (needed above the first bending frequency, e.g. spin-up).",
           False, bad=("on",)),
@@ -259,6 +273,20 @@ def _validate_body(raw, index: int, base: Path) -> dict:
     joint = body["joint"]
     if (joint["angle"] is None) == (joint["rate"] is None):
         raise SceneError(f"{where}.joint: give exactly one of 'angle' or 'rate'")
+    temperature = body["temperature"]
+    if temperature["kind"] == "expression" and temperature["expression"] is None:
+        raise SceneError(f"{where}.temperature: kind 'expression' needs temperature.expression")
+    if temperature["kind"] != "none":
+        from flexcreep.materials.thermal import TemperatureField
+
+        try:
+            TemperatureField(**{k: v for k, v in temperature.items() if k != "thermal_shock"},
+                             name=f"{where}.temperature")
+        except ValueError as err:
+            raise SceneError(str(err)) from None
+        if body["material"]["alpha"] == 0:
+            raise SceneError(f"{where}.temperature is given but {where}.material.alpha = 0: "
+                             "set the thermal expansion coefficient")
     return body
 
 
