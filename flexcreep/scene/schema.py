@@ -276,14 +276,15 @@ def _validate_body(raw, index: int, base: Path) -> dict:
     temperature = body["temperature"]
     if temperature["kind"] == "expression" and temperature["expression"] is None:
         raise SceneError(f"{where}.temperature: kind 'expression' needs temperature.expression")
-    if temperature["kind"] != "none":
-        from flexcreep.materials.thermal import TemperatureField
+    from flexcreep.materials.thermal import TemperatureField
 
-        try:
-            TemperatureField(**{k: v for k, v in temperature.items() if k != "thermal_shock"},
-                             name=f"{where}.temperature")
+    fields = {k: v for k, v in temperature.items() if k not in ("thermal_shock", "gradient")}
+    for kind in {temperature["kind"], "expression" if temperature["expression"] else "none"} - {"none"}:
+        try:  # an expression is checked whenever it is given, so a typo never waits for its kind
+            TemperatureField(**{**fields, "kind": kind}, name=f"{where}.temperature")
         except ValueError as err:
             raise SceneError(str(err)) from None
+    if temperature["kind"] != "none":
         if body["material"]["alpha"] == 0:
             raise SceneError(f"{where}.temperature is given but {where}.material.alpha = 0: "
                              "set the thermal expansion coefficient")
