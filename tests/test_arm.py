@@ -170,3 +170,33 @@ def test_thermal_gradient_sag_matches_the_full_fe_solution(tmp_path):
     reference = body.tip_average(u)[1]
     print(f"thermal tip deflection {s['tip_uy'][-1]:.6e} m, full FE {reference:.6e} m")
     assert np.abs(s["tip_uy"] - reference).max() < 0.01 * abs(reference)
+
+
+def test_thermal_correction_mode_makes_free_thermal_bending_stress_free():
+    """Held link, T = 400 K − 2000 K/m · y: free thermal bending is stress-free away from
+    the clamp (Saint-Venant). With the static thermal correction vector in the basis the
+    recovered von Mises stress beyond x = 0.3 L is below 1e-4 of the constrained thermal
+    stress Eα(T − T_ref)/(1 − ν); with vibration modes alone the lateral expansion is
+    missing and a spurious stress of that order remains (> 0.5 of it)."""
+    from flexcreep.coupling.eigenstrains import Eigenstrains
+    from flexcreep.fem.quadrature import QuadratureBridge
+
+    overrides = ["bodies.0.material.alpha=1.2e-5", "bodies.0.temperature.kind=\"linear\"",
+                 "bodies.0.temperature.value=400.0", "bodies.0.temperature.gradient=[0.0, -2000.0, 0.0]",
+                 "gravity=[0.0, 0.0, 0.0]", "bodies.0.joint.angle=\"0\"", "bodies.0.joint.rate="]
+    plan = build(schema.load(None, overrides))
+    bp = plan.bodies[0]
+    scale = 2.0e11 * 1.2e-5 * (400.0 - 293.15 + 100.0) / (1 - 0.29)
+    far = {}
+    for correct in (False, True):
+        body = build_body(bp, MPI.COMM_SELF, Timer())
+        if correct:
+            rise = body.temperature_rise(bp.temperature)
+            assert body.add_static_corrections([body.eigenstrain_load_form(body.thermal_stress(rise))]) == 1
+        reduced = body.reduce(bp.n_modes)
+        eigen = Eigenstrains(QuadratureBridge(body), bp.model.material, body.element_model, bp.temperature)
+        eta = SwingingLink(reduced, bp.motion, plan.gravity, eigen.load(0.0)).quasi_static_deflection(0.0)
+        far[correct] = eigen.von_mises(0.0, eta)[eigen.bridge.X[:, 0] > 0.3].max() / scale
+    print(f"von Mises beyond 0.3 L / constrained thermal stress: modes only {far[False]:.3f}, "
+          f"with correction {far[True]:.2e}")
+    assert far[True] < 1e-4 < 0.5 < far[False]

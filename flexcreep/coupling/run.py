@@ -20,10 +20,11 @@ from mpi4py import MPI
 from flexcreep.fem._compat import DOLFINX_VERSION
 from flexcreep.fem.body import BodyModel, FlexibleBody
 from flexcreep.fem.mesh import LinkGeometry, MeshSpec, link_mesh, msh_path
+from flexcreep.coupling.eigenstrains import Eigenstrains
 from flexcreep.fem.quadrature import QuadratureBridge
 from flexcreep.io.probes import ProbeSeries
 from flexcreep.io.xdmf import BodyXDMF
-from flexcreep.materials.thermal import TemperatureField, normal_eigenstrain
+from flexcreep.materials.thermal import TemperatureField
 from flexcreep.multibody.integrators import GeneralizedAlpha, State
 from flexcreep.multibody.motion import PrescribedAngle
 from flexcreep.multibody.system import SwingingLink
@@ -41,6 +42,7 @@ class BodyPlan:
     stiffening_states: tuple[str, ...] = ()  # the unit load states its scene excites
     temperature: TemperatureField | None = None
     thermal_shock: bool = False
+    thermal_correction: bool = True  # add the static thermal response to the modal basis
 
 
 @dataclass
@@ -93,30 +95,6 @@ def build_body(plan: BodyPlan, comm: MPI.Comm, timer: Timer) -> FlexibleBody:
     return body
 
 
-def eigenstrain_load(body: FlexibleBody, plan: BodyPlan):
-    """The modal load Φᵀ f_T(t) of the body's thermal eigenstrain (Eq. 12, with the
-    thermal shock of Eq. 15 when asked), from the quadrature bridge: a constant vector for
-    a steady field, else a function of t; None without temperature."""
-    field = plan.temperature
-    if field is None:
-        return None
-    bridge = QuadratureBridge(body)
-    material, model = plan.model.material, body.element_model
-    D = material.D(model)
-    total_volume = bridge.comm.allreduce(bridge.weights.sum())
-
-    def load(t: float) -> np.ndarray:
-        T = field(bridge.X, t)
-        strain = T - field.reference
-        if plan.thermal_shock:
-            T_av = bridge.comm.allreduce(bridge.weights @ T) / total_volume
-            strain = strain + (T_av - T)
-        eps = normal_eigenstrain(model, material.nu, material.alpha * strain)
-        return bridge.modal_load(eps @ D.T)
-
-    return load(0.0) if field.steady else load
-
-
 def probe_columns(dim: int) -> list[str]:
     tip = [f"tip_u{c}" for c in "xyz"[:dim]]
     return tip + ["joint_torque", "joint_Fx", "joint_Fy", "energy_kinetic", "energy_strain",
@@ -134,9 +112,16 @@ def run(plan: RunPlan, out: Path, comm: MPI.Comm = MPI.COMM_WORLD, progress: boo
     (bplan,) = plan.bodies
     body = build_body(bplan, comm, timer)
     with timer.phase("assembly"):
+        if bplan.temperature is not None and bplan.thermal_correction:
+            rise = body.temperature_rise(bplan.temperature)
+            body.add_static_corrections([body.eigenstrain_load_form(body.thermal_stress(rise))])
         reduced = body.reduce(bplan.n_modes, bplan.stiffening_states)
     with timer.phase("assembly"):
-        load = eigenstrain_load(body, bplan)
+        eigen = Eigenstrains(QuadratureBridge(body), bplan.model.material, body.element_model,
+                             bplan.temperature, bplan.thermal_shock)
+    load = None
+    if bplan.temperature is not None:
+        load = eigen.load(0.0) if eigen.steady else eigen.load
     system = SwingingLink(reduced, bplan.motion, plan.gravity, load)
     integrator = GeneralizedAlpha(plan.rho_inf, plan.dt, rtol=plan.newton_rtol)
     n = reduced.n_modes
@@ -159,12 +144,20 @@ def run(plan: RunPlan, out: Path, comm: MPI.Comm = MPI.COMM_WORLD, progress: boo
         series.record(s.t, [*(tip @ s.q), d.joint_torque, d.joint_force[0], d.joint_force[1],
                             d.kinetic, d.strain, d.gravity, d.energy, work])
 
-    writer = BodyXDMF(body, out / f"{bplan.name}.xdmf") if plan.xdmf else None
+    cell_fields = ("von_mises",) + (("temperature",) if bplan.temperature is not None else ())
+    writer = BodyXDMF(body, out / f"{bplan.name}.xdmf", eigen.bridge, cell_fields) if plan.xdmf else None
+
+    def write(s: State):
+        fields = {"von_mises": eigen.von_mises(s.t, s.q)}
+        if bplan.temperature is not None:
+            fields["temperature"] = eigen.temperature_at(s.t)
+        writer.write(s.t, s.q, system.frame(s.t).rotation, fields)
+
     steps_done = 0
     try:
         record(state)
         if writer:
-            writer.write(state.t, state.q, system.frame(state.t).rotation)
+            write(state)
         report_every = max(1, n_steps // 10)
         with timer.phase("time stepping"):
             for i in range(1, n_steps + 1):
@@ -173,7 +166,7 @@ def run(plan: RunPlan, out: Path, comm: MPI.Comm = MPI.COMM_WORLD, progress: boo
                 record(state)
                 if writer and i % plan.output_every == 0:
                     with timer.phase("output"):
-                        writer.write(state.t, state.q, system.frame(state.t).rotation)
+                        write(state)
                 if progress and comm.rank == 0 and i % report_every == 0:
                     print(f"[flexcreep] {plan.name}: t = {state.t:.4g} s ({100 * i // n_steps}%)",
                           file=sys.stderr, flush=True)
@@ -201,6 +194,7 @@ def run(plan: RunPlan, out: Path, comm: MPI.Comm = MPI.COMM_WORLD, progress: boo
         "bodies": {
             bplan.name: {
                 "modes": n,
+                "correction_modes": reduced.n_corrections,
                 "frequencies_hz": reduced.frequencies_hz.tolist(),
                 "mass_kg": reduced.mass,
                 "mesh": str(msh_path(bplan.geometry, bplan.mesh)),

@@ -46,6 +46,13 @@ def vector_space(mesh, degree: int):
     return dolfinx.fem.VectorFunctionSpace(mesh, ("Lagrange", degree))
 
 
+def scalar_space(mesh, degree: int):
+    """Continuous Lagrange scalar space."""
+    if hasattr(dolfinx.fem, "functionspace"):
+        return dolfinx.fem.functionspace(mesh, ("Lagrange", degree))
+    return dolfinx.fem.FunctionSpace(mesh, ("Lagrange", degree))
+
+
 def petsc_vec(u):
     """The PETSc vector that backs a dolfinx Function."""
     return u.x.petsc_vec if hasattr(u.x, "petsc_vec") else u.vector
@@ -98,3 +105,20 @@ def component_dirichlet(V, component: int, dim: int, entities=None, marker=None)
     zero = dolfinx.fem.Function(collapsed)
     zero.x.array[:] = 0.0
     return dolfinx.fem.dirichletbc(zero, dofs, sub)
+
+
+def cell_space(mesh):
+    """Piecewise-constant scalars (one value per cell), e.g. for XDMF cell fields."""
+    if hasattr(dolfinx.fem, "functionspace"):
+        return dolfinx.fem.functionspace(mesh, ("DG", 0))
+    return dolfinx.fem.FunctionSpace(mesh, ("DG", 0))
+
+
+def cell_dofs(V, cells):
+    """The (single) dof of each given cell in a DG0 space."""
+    import numpy as np
+
+    dofmap = V.dofmap.list
+    if hasattr(dofmap, "array"):  # AdjacencyList (0.5)
+        return dofmap.array.reshape(-1, 1)[cells, 0]
+    return np.asarray(dofmap)[cells, 0]

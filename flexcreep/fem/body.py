@@ -59,6 +59,7 @@ class FlexibleBody:
         self.depth = model.geometry.thickness if self.dim == 2 else 1.0
         self.X = ufl.SpatialCoordinate(self.mesh)
         self._modes: list[fem.Function] = []
+        self.n_eigen = 0
         self.omegas = np.zeros(0)
 
     # -- measures and forms ------------------------------------------------------------
@@ -95,6 +96,12 @@ class FlexibleBody:
         factor = 1.0 + self.model.material.nu if self.element_model == "plane_strain" else 1.0
         eps = factor * self.model.material.alpha * delta_T * ufl.Identity(self.dim)
         return self.stress_of_strain(eps)
+
+    def temperature_rise(self, field, t: float = 0.0) -> fem.Function:
+        """T(X, t) − T_ref of a temperature field, interpolated in the displacement degree."""
+        T = fem.Function(_compat.scalar_space(self.mesh, self.model.degree))
+        T.interpolate(lambda x: field(x[: self.dim].T, t) - field.reference)
+        return T
 
     def eigenstrain_load_form(self, sigma_star):
         """∫ σ* : ε(v) dV, the equivalent load of an eigenstress σ* = D ε* (Eq. 12)."""
@@ -187,12 +194,46 @@ class FlexibleBody:
         for _, mode in pairs:
             mode.x.scatter_forward()
             self._modes.append(self._fix_sign(mode))
-        # Frequencies as Rayleigh quotients of the assembled energies: quadratic in the
-        # eigenvector error and free of the cancellation in K x (which costs eps·cond(K)).
+        self.n_eigen = n
+        self._finish_basis()
+        return self.omegas[:n]
+
+    def add_static_corrections(self, load_forms) -> int:
+        """Append to the basis the static responses K⁻¹f of the given load forms (clamped),
+        M-orthonormalised against it (Gram–Schmidt, twice). A modal basis of vibration
+        modes misses the deformation of loads such as eigenstrains (e.g. the lateral
+        thermal expansion of a link); one correction vector per load makes the quasi-static
+        response to it exact. Returns how many were added (a load already spanned adds none)."""
+        M = _compat.assemble_matrix(self.mass_form(), self.bcs, diagonal=0.0)
+        work = M.createVecLeft()
+        added = 0
+        for form in load_forms:
+            u = self.solve_static(form)
+            vec = _compat.petsc_vec(u)
+            M.mult(vec, work)
+            initial = np.sqrt(vec.dot(work))
+            for _ in range(2):
+                M.mult(vec, work)
+                for phi in [_compat.petsc_vec(m) for m in self._modes]:
+                    vec.axpy(-phi.dot(work), phi)
+            M.mult(vec, work)
+            norm = np.sqrt(vec.dot(work))
+            if norm <= 1e-8 * initial:
+                continue
+            vec.scale(1.0 / norm)
+            u.x.scatter_forward()
+            self._modes.append(u)
+            added += 1
+        self._finish_basis()
+        return added
+
+    def _finish_basis(self) -> None:
+        """Reduced stiffness and Rayleigh quotients of the current basis. Frequencies are
+        quotients of the assembled energies: quadratic in the eigenvector error and free of
+        the cancellation in K x (which costs eps·cond(K))."""
         self._energy = self.modal_matrix(self.stiffness_form)
         mass = self.modal_matrix(self.mass_form)
         self.omegas = np.sqrt(np.diag(self._energy) / np.diag(mass))
-        return self.omegas
 
     def modal_matrix(self, bilinear) -> np.ndarray:
         """[a(φ_k, φ_l)] over the modes, each entry assembled as a scalar form (symmetric a).
@@ -245,8 +286,9 @@ class FlexibleBody:
     def reduce(self, n: int, stiffening_states: tuple[str, ...] = ()) -> ReducedBody:
         """Modes plus inertia invariants, reduced stiffness, probe maps and the K_σ of the
         requested unit load states (see ReducedBody)."""
-        if len(self._modes) != n:
+        if self.n_eigen != n:
             self.compute_modes(n)
+        n = len(self._modes)  # eigenmodes and any static corrections
         d = self.dim
         X = self.X
         v = ufl.TestFunction(self.V)
@@ -278,6 +320,7 @@ class FlexibleBody:
         tip_point = np.array([self.model.geometry.length, 0.0, 0.0])
         return ReducedBody(
             name=self.name, mass=mass, S=S, J=J, C=C, D=D, E=E, K=Kr, omegas=self.omegas.copy(),
+            n_corrections=len(self._modes) - self.n_eigen,
             probes={"tip": tip}, probe_points={"tip": tip_point},
             K_sigma={state: self.geometric_stiffness(state) for state in stiffening_states},
         )

@@ -65,6 +65,11 @@ class QuadratureBridge:
         local = np.einsum("p,kpc,lpc->kl", self.weights, self.strain_modes, DB)
         return self.comm.allreduce(local, op=MPI.SUM)
 
+    def cell_average(self, values: np.ndarray) -> np.ndarray:
+        """Volume-weighted mean over each owned cell's points, (N,) → (cells,)."""
+        per_cell = self.weights.reshape(self.cells.size, -1)
+        return (per_cell * values.reshape(per_cell.shape)).sum(axis=1) / per_cell.sum(axis=1)
+
     def strain(self, eta: np.ndarray) -> np.ndarray:
         """Total strain BΦη at the points, (N, ncomp)."""
         return np.tensordot(eta, self.strain_modes, axes=1)

@@ -2,8 +2,11 @@
 
 Two P1 vector fields per output time on the (linear) mesh of the body:
 ``displacement`` (u in the body frame) and ``motion`` (r − X = A (X + u) − X in the
-inertial frame). In ParaView, *Warp By Vector* with ``motion`` shows the link swinging;
-with ``displacement`` (scaled up) its deformation.
+inertial frame), plus scalar cell fields (DG0: cell means of quadrature-point values,
+such as ``von_mises`` and ``temperature``). In ParaView, *Warp By Vector* with ``motion``
+shows the link swinging; with ``displacement`` (scaled up) its deformation. Both dolfinx
+versions write exactly these (P1 vectors and DG0 scalars are the fields whose XDMF form
+0.5 and 0.9 agree on).
 """
 
 from __future__ import annotations
@@ -21,8 +24,11 @@ from flexcreep.fem.body import FlexibleBody
 class BodyXDMF:
     """Context manager writing one body's fields at chosen times (collective)."""
 
-    def __init__(self, body: FlexibleBody, path: Path):
+    def __init__(self, body: FlexibleBody, path: Path, bridge=None, cell_fields=()):
+        """``cell_fields``: names of per-point scalar fields (written as DG0 cell means
+        through the quadrature ``bridge``, e.g. von Mises stress, temperature)."""
         self.body = body
+        self.bridge = bridge
         self.path = Path(path)
         self._file = XDMFFile(body.comm, str(self.path), "w")
         self._file.write_mesh(body.mesh)
@@ -32,8 +38,15 @@ class BodyXDMF:
         self._u1 = fem.Function(V1, name="displacement")
         self._r1 = fem.Function(V1, name="motion")
         self._X = V1.tabulate_dof_coordinates()[:, :d]  # one row per block (node)
+        if cell_fields:
+            V0 = _compat.cell_space(body.mesh)
+            self._cell = {name: fem.Function(V0, name=name) for name in cell_fields}
+            self._cell_dofs = _compat.cell_dofs(V0, bridge.cells)
+        else:
+            self._cell = {}
 
-    def write(self, t: float, eta: np.ndarray, rotation: np.ndarray) -> None:
+    def write(self, t: float, eta: np.ndarray, rotation: np.ndarray, point_fields=None) -> None:
+        """Fields at time t; ``point_fields`` maps each cell-field name to (N,) point values."""
         d = self.body.dim
         self.body.displacement(eta, self._u)
         self._u1.interpolate(self._u)
@@ -42,6 +55,10 @@ class BodyXDMF:
         self._r1.x.array[:] = (w @ rotation[:d, :d].T - self._X).ravel()
         self._file.write_function(self._u1, t)
         self._file.write_function(self._r1, t)
+        for name, function in self._cell.items():
+            function.x.array[self._cell_dofs] = self.bridge.cell_average(point_fields[name])
+            function.x.scatter_forward()
+            self._file.write_function(function, t)
 
     def close(self) -> None:
         self._file.close()

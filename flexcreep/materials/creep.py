@@ -52,7 +52,9 @@ messages name the field, the value and the allowed range, e.g.
 from __future__ import annotations
 
 import ast
+import io
 import math
+import tokenize
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, Callable
@@ -556,16 +558,33 @@ _FUNCTIONS = ("sin", "cos", "exp", "log", "sqrt", "tanh", "sinh", "cosh", "Abs",
 _VARIABLES = ("sigma", "p", "t", "T")
 
 
+def _xor_to_pow(text: str) -> str:
+    """Read ``^`` as ``**`` at the token level (so it keeps the precedence of ``**``)."""
+    starts = [0]
+    for line in text.splitlines(keepends=True):
+        starts.append(starts[-1] + len(line))
+    offsets = [
+        starts[tok.start[0] - 1] + tok.start[1]
+        for tok in tokenize.generate_tokens(io.StringIO(text).readline)
+        if tok.type == tokenize.OP and tok.string == "^"
+    ]
+    for off in reversed(offsets):
+        text = text[:off] + "**" + text[off + 1 :]
+    return text
+
+
 def _to_sympy(text: str, symbols: Mapping[str, Any], prefix: str):
     """Translate ``text`` to a sympy expression through a whitelist of AST nodes."""
     import sympy
 
     funcs = {name: getattr(sympy, name) for name in _FUNCTIONS}
     try:
-        tree = ast.parse(text.strip(), mode="eval")
-    except SyntaxError as exc:
+        source = _xor_to_pow(text.strip())
+        tree = ast.parse(source, mode="eval")
+    except (SyntaxError, tokenize.TokenError) as exc:
         raise ValueError(
-            f"{prefix}.text = {text!r} is not allowed: not a valid expression ({exc.msg})"
+            f"{prefix}.text = {text!r} is not allowed: not a valid expression "
+            f"({getattr(exc, 'msg', None) or exc.args[0]})"
         ) from None
 
     unknown: list[str] = []
@@ -586,11 +605,10 @@ def _to_sympy(text: str, symbols: Mapping[str, Any], prefix: str):
         ast.Mult: lambda a, b: a * b,
         ast.Div: lambda a, b: a / b,
         ast.Pow: lambda a, b: a**b,
-        ast.BitXor: lambda a, b: a**b,  # "^" as power, as sympy's parser does
     }
 
     def bad(node: ast.AST, what: str) -> ValueError:
-        seg = ast.get_source_segment(text.strip(), node) or type(node).__name__
+        seg = ast.get_source_segment(source, node) or type(node).__name__
         return ValueError(f"{prefix}.text = {text!r} is not allowed: {what} {seg!r}")
 
     def conv(node: ast.AST):

@@ -120,6 +120,28 @@ def _first_bad(mask: np.ndarray) -> int:
     return int(np.flatnonzero(mask)[0])
 
 
+class _TangentParts(NamedTuple):
+    """Pieces of ``D_alg = D - a P + b n (x) n`` (``a``, ``b`` over points)."""
+
+    D: np.ndarray
+    P: np.ndarray
+    a: np.ndarray
+    b: np.ndarray
+    n_t: np.ndarray
+
+    def assemble(self, sel: Any = slice(None)) -> np.ndarray:
+        n_t, a, b = self.n_t[sel], self.a[sel], self.b[sel]
+        C = np.multiply(n_t[:, :, None], n_t[:, None, :])
+        C *= b[:, None, None]
+        C -= a[:, None, None] * self.P
+        C += self.D
+        return C
+
+    def entry(self, i: int, j: int) -> np.ndarray:
+        """One entry ``C_ij`` at every point, without assembling the matrices."""
+        return self.D[i, j] - self.a * self.P[i, j] + self.b * self.n_t[:, i] * self.n_t[:, j]
+
+
 def radial_return(
     strain_e_trial: np.ndarray,
     p_n: np.ndarray,
@@ -136,6 +158,7 @@ def radial_return(
     max_iter: int = 100,
     tangent: bool = True,
     name: str = "creep",
+    _parts: bool = False,
 ) -> ReturnResult:
     """Vectorised implicit creep radial return for ``"3d"`` or ``"plane_strain"`` layouts.
 
@@ -272,24 +295,17 @@ def radial_return(
     stress = sig_tr - factor[:, None] * s_tr
     creep_inc = dp[:, None] * n_eng
 
-    C = None
-    if tangent:
-        # D_alg = D - a P + b n (x) n; a = b = 0 exactly where dp = 0, so C = D there.
-        on = dp > 0.0
-        P = tensors.deviatoric_projector(model)
-        n_t = tensors.to_tensor(n_eng, model)
-        with np.errstate(all="ignore"):
-            h = phi_s / (1.0 + c3 * phi_s - phi_p)
-            a = np.where(on, 2.0 * G * factor, 0.0)  # 6 G^2 dp / sbar_tr
-            b = np.where(on, 4.0 * G * G * (dp / np.where(on, sbar_tr, 1.0) - k * h), 0.0)
-        C = np.multiply(n_t[:, :, None], n_t[:, None, :])
-        C *= b[:, None, None]
-        C -= a[:, None, None] * P
-        C += D
+    # Consistent tangent D_alg = D - a P + b n (x) n (n in tensor components);
+    # a = b = 0 exactly where dp = 0, so D_alg = D there.
+    on = dp > 0.0
+    n_t = tensors.to_tensor(n_eng, model)
+    with np.errstate(all="ignore"):
+        h = phi_s / (1.0 + c3 * phi_s - phi_p)  # d dp_law / d sbar_tr
+        a = np.where(on, 2.0 * G * factor, 0.0)  # 6 G^2 dp / sbar_tr
+        b = np.where(on, 4.0 * G * G * (dp / np.where(on, sbar_tr, 1.0) - k * h), 0.0)
+    parts = _TangentParts(D, tensors.deviatoric_projector(model), a, b, n_t)
 
-    bad = ~np.all(np.isfinite(stress), axis=1) | ~np.isfinite(dp)
-    if C is not None:
-        bad |= ~np.all(np.isfinite(C.reshape(N, -1)), axis=1)
+    bad = ~np.all(np.isfinite(stress), axis=1) | ~np.isfinite(dp) | ~np.isfinite(a) | ~np.isfinite(b)
     if np.any(bad):
         i = _first_bad(bad)
         raise FloatingPointError(
@@ -297,7 +313,9 @@ def radial_return(
             f"sigma_bar_trial = {sbar_tr[i]!r}, d phi/d sigma = {phi_s[i]!r}, "
             f"d phi/d p = {phi_p[i]!r}"
         )
-    return ReturnResult(stress, C, creep_inc, dp, sbar, iterations)
+    C = parts.assemble() if tangent else None
+    result = ReturnResult(stress, C, creep_inc, dp, sbar, iterations)
+    return (result, parts) if _parts else result
 
 
 def plane_stress_return(
@@ -346,14 +364,14 @@ def plane_stress_return(
     for it in range(1, outer_max + 1):
         ei = e[idx].copy()
         ei[:, 2] = zi
-        res = radial_return(
+        res, parts = radial_return(
             ei, p_n[idx], t0, t1, G=G, K=K, law=law, model="plane_strain",
             T=None if Tarr is None else Tarr[idx], k=k, rtol=rtol, max_iter=max_iter,
-            name=name,
+            tangent=False, name=name, _parts=True,
         )
         iters = max(iters, res.iterations)
         szz = res.stress[:, 2]
-        c22 = res.tangent[:, 2, 2]
+        c22 = parts.entry(2, 2)
         with np.errstate(all="ignore"):
             dz = szz / c22
         scale = np.max(np.abs(res.stress), axis=1)
@@ -361,7 +379,7 @@ def plane_stress_return(
         conv = (np.abs(szz) <= 1e-12 * scale + floor) | (np.abs(dz) <= 2.0 * _EPS * np.abs(zi))
         ic = idx[conv]
         stress4[ic] = res.stress[conv]
-        C4[ic] = res.tangent[conv]
+        C4[ic] = parts.assemble(conv)
         dec[ic] = res.creep_increment[conv]
         dp[ic] = res.dp[conv]
         sbar[ic] = res.sbar[conv]

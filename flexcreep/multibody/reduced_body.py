@@ -34,6 +34,7 @@ class ReducedBody:
     probes: dict[str, np.ndarray] = field(default_factory=dict)  # name -> (3, n) modal map
     probe_points: dict[str, np.ndarray] = field(default_factory=dict)  # name -> (3,) position X
     K_sigma: dict[str, np.ndarray] = field(default_factory=dict)  # unit load state -> (n, n)
+    n_corrections: int = 0  # trailing basis vectors that are static corrections, not eigenmodes
 
     def __post_init__(self) -> None:
         n = self.n_modes
@@ -55,4 +56,5 @@ class ReducedBody:
 
     @property
     def frequencies_hz(self) -> np.ndarray:
-        return self.omegas / (2 * np.pi)
+        """Natural frequencies of the eigenmodes (correction vectors have none)."""
+        return self.omegas[: self.n_modes - self.n_corrections] / (2 * np.pi)

@@ -52,7 +52,8 @@ def _body(b: dict, index: int, parameters: dict, gravity: np.ndarray) -> BodyPla
         expression=temp["expression"], name=f"bodies[{index}].temperature")
     return BodyPlan(b["name"], geometry, mesh, model, b["modes"]["count"], motion, stiffening,
                     stiffening_states(b, motion, gravity) if stiffening else (),
-                    temperature=temperature, thermal_shock=temp["thermal_shock"])
+                    temperature=temperature, thermal_shock=temp["thermal_shock"],
+                    thermal_correction=b["modes"]["thermal_correction"])
 
 
 def stiffening_states(b: dict, motion: PrescribedAngle, gravity: np.ndarray) -> tuple[str, ...]:

@@ -139,6 +139,9 @@ FIELDS: tuple[Field, ...] = (
           False, bad=("on",)),
     Field(B + "modes.count", "int", "Clamped-interface modes kept in the modal basis.", 6,
           check=in_range(1, 60), bad=(0, 100), allowed="1..60"),
+    Field(B + "modes.thermal_correction", "bool", "With a temperature field, add its static "
+          "thermal deformation to the basis (vibration modes alone miss e.g. the lateral expansion).",
+          True, bad=(0,)),
     Field(B + "joint.type", "str", "Joint to ground: `revolute` about the inertial z axis.",
           "revolute", choices=("revolute",), bad=("prismatic",)),
     Field(B + "joint.angle", "str", "Prescribed joint angle θ(t) as an expression of t "

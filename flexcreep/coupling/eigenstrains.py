@@ -1,0 +1,64 @@
+"""Eigenstrains of a modal body at its quadrature points, and what they load and stress.
+
+ε* = α(T − T_ref) [+ α(T_av − T), thermal shock, Eq. 15] [+ creep strain ε_c]; the modal
+load is Φᵀ f_T = Σ w (BΦ)ᵀ D ε* (Eqs. 12, 85–86) and the stress σ = D(BΦη − ε*)
+(Eq. 8). Everything is arrays over the points: no mesh in the loop.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from flexcreep.fem.quadrature import QuadratureBridge
+from flexcreep.materials.tensors import von_mises
+from flexcreep.materials.thermal import TemperatureField, normal_eigenstrain
+
+
+class Eigenstrains:
+    def __init__(self, bridge: QuadratureBridge, material, model: str,
+                 temperature: TemperatureField | None = None, thermal_shock: bool = False):
+        self.bridge = bridge
+        self.material = material
+        self.model = model
+        self.D = material.D(model)
+        self.temperature = temperature
+        self.thermal_shock = thermal_shock
+        self._volume = bridge.comm.allreduce(bridge.weights.sum())
+
+    @property
+    def steady(self) -> bool:
+        return self.temperature is None or self.temperature.steady
+
+    def temperature_at(self, t: float) -> np.ndarray | None:
+        return None if self.temperature is None else self.temperature(self.bridge.X, t)
+
+    def strain(self, t: float) -> np.ndarray:
+        """ε* at the points, (N, ncomp)."""
+        eps = np.zeros((self.bridge.n_points, self.D.shape[0]))
+        if self.temperature is not None:
+            T = self.temperature_at(t)
+            rise = T - self.temperature.reference
+            if self.thermal_shock:
+                rise = rise + (self.bridge.comm.allreduce(self.bridge.weights @ T) / self._volume - T)
+            eps += normal_eigenstrain(self.model, self.material.nu, self.material.alpha * rise)
+        return eps
+
+    def load(self, t: float) -> np.ndarray:
+        """Φᵀ f_T: the generalized force of ε* on the modal coordinates."""
+        return self.bridge.modal_load(self.strain(t) @ self.D.T)
+
+    def stress(self, t: float, eta: np.ndarray) -> np.ndarray:
+        return (self.bridge.strain(eta) - self.strain(t)) @ self.D.T
+
+    def von_mises(self, t: float, eta: np.ndarray) -> np.ndarray:
+        """Equivalent stress (Eq. 29) at the points; 2-D links complete (xx, yy, xy) with σ_zz:
+        0 in plane stress; in plane strain ν(σ_xx + σ_yy) − E α ΔT, where the isotropic
+        thermal eigenstrain folded in-plane is (1 + ν) α ΔT."""
+        sigma = self.stress(t, eta)
+        if self.model == "3d":
+            return von_mises(sigma, "3d")
+        zz = np.zeros(len(sigma))
+        if self.model == "plane_strain":
+            zz = self.material.nu * (sigma[:, 0] + sigma[:, 1]) - self.material.E * self.strain(t)[:, 0] / (
+                1 + self.material.nu)
+        return von_mises(np.column_stack([sigma[:, 0], sigma[:, 1], zz, sigma[:, 2]]), "plane_strain")
