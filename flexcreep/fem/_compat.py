@@ -122,3 +122,22 @@ def cell_dofs(V, cells):
     if hasattr(dofmap, "array"):  # AdjacencyList (0.5)
         return dofmap.array.reshape(-1, 1)[cells, 0]
     return np.asarray(dofmap)[cells, 0]
+
+
+def quadrature_space(mesh, degree: int, shape: tuple[int, ...]):
+    """Values at the quadrature points of ``degree`` (default scheme), of a vector (n,) or
+    matrix (n, n) shape; dofs are cell-major (cell, point, component)."""
+    import ufl
+
+    try:
+        import basix.ufl
+
+        element = basix.ufl.quadrature_element(mesh.basix_cell().name, value_shape=shape, degree=degree)
+        return dolfinx.fem.functionspace(mesh, element)
+    except (ImportError, AttributeError):
+        cell = mesh.ufl_cell()
+        if len(shape) == 1:
+            element = ufl.VectorElement("Quadrature", cell, degree, dim=shape[0], quad_scheme="default")
+        else:
+            element = ufl.TensorElement("Quadrature", cell, degree, shape=shape, quad_scheme="default")
+        return dolfinx.fem.FunctionSpace(mesh, element)

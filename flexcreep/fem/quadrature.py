@@ -34,6 +34,8 @@ class QuadratureBridge:
         # Exact for products of strains of the displacement space on straight cells.
         self.degree = 2 * (body.model.degree - 1) if degree is None else degree
         points, ref_weights = basix.make_quadrature(_compat.basix_cell(mesh), max(self.degree, 1))
+        self.degree = max(self.degree, 1)
+        self.points = points
         n_owned = mesh.topology.index_map(mesh.topology.dim).size_local
         self.cells = np.arange(n_owned, dtype=np.int32)
 

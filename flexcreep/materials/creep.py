@@ -63,6 +63,7 @@ import numpy as np
 
 __all__ = [
     "GAS_CONSTANT",
+    "check_temperature",
     "CreepLaw",
     "TimeHardeningLaw",
     "Norton",
@@ -530,6 +531,9 @@ class BaileyNortonStrain(CreepLaw):
             raise ValueError(f"p0[{i}] = {float(p0a[i])!r} is not allowed: need p0 >= 0")
         n, m = self.n, self.m
         dt = t1 - t0
+        if dt == 0.0:
+            z = np.zeros_like(s)
+            return z, z.copy(), z.copy()
         coef = theta * self.A ** (1.0 / n) * dt  # w-rate per sigma^(m/n), times dt
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             sp, dsp = _pow(s, m / n)
@@ -543,14 +547,13 @@ class BaileyNortonStrain(CreepLaw):
             dphi = n * np.power(w1, n - 1.0) * coef * dsp
             # sigma = 0 with p0 = 0: use the limit d/dsigma (coef^n sigma^m)
             dphi = np.where((w1 == 0.0), (coef**n) * m * np.power(s, m - 1.0), dphi)
-        if np.ndim(dt) == 0 and dt == 0.0:
-            phi = np.zeros_like(s)
-            dphi = np.zeros_like(s)
         return phi, dphi, np.zeros_like(s)
 
     def _rate(self, s, p, t, T, theta) -> np.ndarray:
+        """Eq. 6; infinite at ``p = 0`` for ``n < 1`` (zero where ``sigma = 0``)."""
         n = self.n
-        return theta * self.A ** (1.0 / n) * n * np.power(s, self.m / n) * np.power(p, 1.0 - 1.0 / n)
+        r = theta * self.A ** (1.0 / n) * n * np.power(s, self.m / n) * np.power(p, 1.0 - 1.0 / n)
+        return np.where(s > 0.0, r, 0.0)
 
 
 # ---------------------------------------------------------------- user expression
@@ -635,7 +638,8 @@ def _to_sympy(text: str, symbols: Mapping[str, Any], prefix: str):
                 raise bad(node, "keyword arguments are not allowed in")
             nargs = len(node.args)
             name = node.func.id
-            if (name in ("Min", "Max") and nargs < 1) or (name not in ("Min", "Max") and nargs != 1):
+            variadic = name in ("Min", "Max")
+            if (variadic and nargs < 1) or (not variadic and nargs != 1):
                 raise bad(node, "wrong number of arguments in")
             return funcs[name](*[conv(a) for a in node.args])
         raise bad(node, "unsupported syntax")
@@ -695,7 +699,8 @@ class RateExpression(CreepLaw):
             raise ValueError(f"{pre}.text = {self.text!r} is not allowed: need a non-empty string")
         if not isinstance(self.parameters, Mapping):
             raise ValueError(
-                f"{pre}.parameters = {self.parameters!r} is not allowed: need a mapping name -> value"
+                f"{pre}.parameters = {self.parameters!r} is not allowed: "
+                "need a mapping name -> value"
             )
         params: dict[str, float] = {}
         for key, val in self.parameters.items():

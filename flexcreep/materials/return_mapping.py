@@ -85,7 +85,14 @@ from . import tensors
 from .creep import CreepLaw, check_temperature
 from .elastic import IsotropicElastic
 
-__all__ = ["MODELS", "ReturnResult", "radial_return", "plane_stress_return", "CreepState"]
+__all__ = [
+    "MODELS",
+    "ReturnResult",
+    "CreepSnapshot",
+    "radial_return",
+    "plane_stress_return",
+    "CreepState",
+]
 
 MODELS: tuple[str, ...] = ("3d", "plane_strain", "plane_stress")
 """Kinematic models of :class:`CreepState`."""
@@ -220,7 +227,10 @@ def radial_return(
     phi_p = np.zeros(N)
     iterations = 0
 
-    active = np.flatnonzero((sbar_tr > 0.0) & (t1 > t0))
+    # A deviator at the rounding level of the trial stress (e.g. a hydrostatic state,
+    # whose computed deviator is ~1e-16 |sigma| instead of 0) has no direction: no creep.
+    noise = 16.0 * _EPS * np.max(np.abs(sig_tr), axis=1)
+    active = np.flatnonzero((sbar_tr > noise) & (t1 > t0))
     if active.size:
 
         def evaluate(idx: np.ndarray, xv: np.ndarray):
@@ -255,9 +265,8 @@ def radial_return(
             with np.errstate(all="ignore"):
                 step = r / dr
                 xn = xv - step
-                bis = (
-                    ~np.isfinite(xn) | (xn <= lo) | (xn >= hi) | (np.abs(step) > 0.5 * np.abs(dx_old))
-                )
+                slow = np.abs(step) > 0.5 * np.abs(dx_old)
+                bis = ~np.isfinite(xn) | (xn <= lo) | (xn >= hi) | slow
             dx_old = dx
             dx = np.where(bis, 0.5 * (hi - lo), step)
             xv = np.where(bis, 0.5 * (lo + hi), xn)
@@ -305,7 +314,7 @@ def radial_return(
         b = np.where(on, 4.0 * G * G * (dp / np.where(on, sbar_tr, 1.0) - k * h), 0.0)
     parts = _TangentParts(D, tensors.deviatoric_projector(model), a, b, n_t)
 
-    bad = ~np.all(np.isfinite(stress), axis=1) | ~np.isfinite(dp) | ~np.isfinite(a) | ~np.isfinite(b)
+    bad = ~np.all(np.isfinite(stress), axis=1) | ~(np.isfinite(dp) & np.isfinite(a) & np.isfinite(b))
     if np.any(bad):
         i = _first_bad(bad)
         raise FloatingPointError(
@@ -406,11 +415,20 @@ def plane_stress_return(
 
 
 @dataclass(frozen=True)
-class _Snapshot:
+class CreepSnapshot:
+    """State arrays at the points (read-only): creep strain (engineering shear; 6 or 4
+    components), equivalent creep strain ``p``, stress (model layout), ``eps_zz``
+    (plane stress only, else ``None``)."""
+
     creep_strain: np.ndarray
     p: np.ndarray
     stress: np.ndarray
     eps_zz: np.ndarray | None
+
+
+def _is_count(v: Any) -> bool:
+    """An integer >= 1 (bool excluded)."""
+    return not isinstance(v, bool) and isinstance(v, (int, np.integer)) and v >= 1
 
 
 def _frozen(a: np.ndarray | None) -> np.ndarray | None:
@@ -470,7 +488,7 @@ class CreepState:
             )
         if not isinstance(law, CreepLaw):
             raise ValueError(f"{self.name}.law = {law!r} is not allowed: need a CreepLaw")
-        if isinstance(n_points, bool) or not isinstance(n_points, (int, np.integer)) or n_points < 1:
+        if not _is_count(n_points):
             raise ValueError(
                 f"{self.name}.n_points = {n_points!r} is not allowed: need an integer >= 1"
             )
@@ -486,7 +504,7 @@ class CreepState:
         rt = float(rtol)
         if not (0.0 < rt <= 1e-6):
             raise ValueError(f"{self.name}.rtol = {rtol!r} is not allowed: need 0 < rtol <= 1e-6")
-        if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) or max_iter < 1:
+        if not _is_count(max_iter):
             raise ValueError(
                 f"{self.name}.max_iter = {max_iter!r} is not allowed: need an integer >= 1"
             )
@@ -502,13 +520,13 @@ class CreepState:
         N = self.n_points
         nc = 6 if model == "3d" else 4
         self._n_in = {"3d": 6, "plane_strain": 4, "plane_stress": 3}[model]
-        self._committed = _Snapshot(
+        self._committed = CreepSnapshot(
             _frozen(np.zeros((N, nc))),
             _frozen(np.zeros(N)),
             _frozen(np.zeros((N, self._n_in))),
             _frozen(np.zeros(N)) if model == "plane_stress" else None,
         )
-        self._trial: _Snapshot | None = None
+        self._trial: CreepSnapshot | None = None
         self._trial_tangent: np.ndarray | None = None
         self.last_iterations = 0
 
@@ -539,7 +557,7 @@ class CreepState:
         return self._trial is not None
 
     @property
-    def trial(self) -> _Snapshot | None:
+    def trial(self) -> CreepSnapshot | None:
         """The trial state (fields ``creep_strain, p, stress, eps_zz``) or ``None``."""
         return self._trial
 
@@ -551,18 +569,18 @@ class CreepState:
             return self.material.D("plane_stress")
         return tensors.isotropic_D(lam, self.G, self.model)
 
-    def snapshot(self) -> _Snapshot:
+    def snapshot(self) -> CreepSnapshot:
         """The committed state (read-only arrays; e.g. for checkpoints)."""
         return self._committed
 
-    def restore(self, snap: _Snapshot) -> None:
+    def restore(self, snap: CreepSnapshot) -> None:
         """Make a previous :meth:`snapshot` the committed state and drop any trial."""
         c = self._committed
         for a, b in ((snap.creep_strain, c.creep_strain), (snap.p, c.p), (snap.stress, c.stress)):
             if np.shape(a) != b.shape:
                 raise ValueError(f"{self.name}: snapshot of shape {np.shape(a)} != {b.shape}")
         ezz = None if c.eps_zz is None else _frozen(np.array(snap.eps_zz, dtype=float))
-        self._committed = _Snapshot(
+        self._committed = CreepSnapshot(
             _frozen(np.array(snap.creep_strain, dtype=float)),
             _frozen(np.array(snap.p, dtype=float)),
             _frozen(np.array(snap.stress, dtype=float)),
@@ -671,9 +689,10 @@ class CreepState:
         if self.model == "plane_stress":
             res = plane_stress_return(eps, c.creep_strain, th, c.p, t0f, t1f, **common)
         else:
-            res = radial_return(eps - c.creep_strain - th, c.p, t0f, t1f, model=self.model, **common)
+            e_trial = eps - c.creep_strain - th
+            res = radial_return(e_trial, c.p, t0f, t1f, model=self.model, **common)
         self.last_iterations = res.iterations
-        self._trial = _Snapshot(
+        self._trial = CreepSnapshot(
             _frozen(c.creep_strain + res.creep_increment),
             _frozen(c.p + res.dp),
             _frozen(res.stress),

@@ -131,7 +131,7 @@ def test_constant_uniaxial_stress_matches_closed_form(case):
     without the instantaneous part) ``C_t s^q (1 - e^(-rt)) + C_s s^n t``; and a
     RateExpression ``A*sigma**n`` (Norton).  50 geometric steps over 0..1e6 s, creep strain
     reaching 16--20x the elastic strain.
-    Tolerance: relative 0.5 % at every step (measured ~1e-11: the time-hardening
+    Tolerance: relative 0.5 % at every step (measured <= 3e-12: the time-hardening
     integrals and the strain-hardening substitution are exact under constant stress, and
     backward Euler is exact for a constant rate).  Also eps_c,yy = eps_c,zz = -eps_c,xx/2
     (Prandtl--Reuss, rel 1e-9) and the prescribed stress is met (rel 1e-10).
@@ -163,7 +163,7 @@ def test_andrade_constant_stress(case):
     Reference: the closed form, with the paper's constants (beta = kappa = 1e-6, the
     values of its robot-arm simulation, up to t = 1.5e6 s), the exponential ``e^(kappa t)``
     part alone (beta = 0) and the transient part alone (kappa = 0); 50 geometric steps.
-    Tolerance: relative 0.5 % at every step (measured ~1e-12).
+    Tolerance: relative 0.5 % at every step (measured <= 1.2e-12).
     """
     beta, kappa, t_end = ANDRADE_CASES[case]
     law = Andrade(beta=beta, kappa=kappa, E=E)
@@ -182,7 +182,7 @@ def test_bailey_norton_time_and_strain_hardening_agree():
 
     Reference: Eqs. 5 and 6 are two readings of the same curve Eq. 4 and coincide when the
     stress is constant; 50 geometric steps, two stress levels.
-    Tolerance: relative 0.5 % (measured ~1e-11).
+    Tolerance: relative 0.5 % (measured <= 3e-12).
     """
     times = geometric_times(T_END, 50)
     for sig in (0.5 * SIG0, SIG0):
@@ -200,7 +200,7 @@ def test_dynamic_creep_coefficient_scales_creep_strain(law_name):
     Reference: the engine's reading of the paper's dynamic-creep coefficient (creep strain
     increment k dp_law with the law's own hardening variable p/k), so
     ``eps_c = k A s^m t^n`` for time and strain hardening alike.
-    Tolerance: relative 0.5 % (measured ~1e-11).
+    Tolerance: relative 0.5 % (measured <= 3e-12).
     """
     law, ref = CONSTANT_STRESS_CASES[law_name]
     times = geometric_times(T_END, 50)
@@ -465,10 +465,12 @@ BAD_PARAMETERS = [
     (Garofalo, dict(GAR, q=0.0), "creep.q = 0.0 is not allowed"),
     (Garofalo, dict(GAR, C_s=-1.0), "creep.C_s = -1.0 is not allowed"),
     (Garofalo, dict(GAR, C_t=float("nan")), "creep.C_t = nan is not allowed"),
-    (Norton, dict(A=1.0, n=5.0, arrhenius=(-1.0, 8.314)), "creep.arrhenius.Q = -1.0 is not allowed"),
+    (Norton, dict(A=1.0, n=5.0, arrhenius=(-1.0, 8.314)),
+     "creep.arrhenius.Q = -1.0 is not allowed"),
     (Norton, dict(A=1.0, n=5.0, arrhenius=(1e5, 0.0)), "creep.arrhenius.R = 0.0 is not allowed"),
     (Norton, dict(A=1.0, n=5.0, arrhenius=(1, 2, 3)), "creep.arrhenius = (1, 2, 3) is not allowed"),
-    (Norton, dict(A=-2.0, n=5.0, name="bodies[0].creep"), "bodies[0].creep.A = -2.0 is not allowed"),
+    (Norton, dict(A=-2.0, n=5.0, name="bodies[0].creep"),
+     "bodies[0].creep.A = -2.0 is not allowed"),
 ]
 
 
