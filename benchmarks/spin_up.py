@@ -52,15 +52,15 @@ FULL = {
     "ws": (4.0, 10.0), "t_end": 20.0,
     "ref": {"modes": 8, "dt": 2.5e-4, "divisions": (100, 1)},
     "modes": (1, 2, 3, 4, 6), "dts": (1e-2, 5e-3, 2e-3, 1e-3, 5e-4), "rho_dt": 1e-3, "rhos": (0.9, 1.0),
-    "step_meshes": [(100, 1), (400, 4)], "step_modes": 4, "step_t_end": 5.0, "step_repeats": 3,
+    "step_meshes": [(100, 1), (400, 4)], "step_modes": 4, "step_t_end": 5.0, "step_repeats": 5,
     "meshes": [(25, 1), (50, 1), (100, 1), (200, 2)],
 }
 QUICK = {
     "ws": (4.0, 10.0), "t_end": 20.0,
     "ref": {"modes": 8, "dt": 1e-3, "divisions": (100, 1)},
     "modes": (1, 2, 4), "dts": (1e-2, 5e-3, 2e-3), "rho_dt": 2e-3, "rhos": (0.9, 1.0),
-    "step_meshes": [(100, 1), (400, 4)], "step_modes": 4, "step_t_end": 2.0, "step_repeats": 1,
-    "meshes": [(25, 1), (50, 1), (100, 1)],
+    "step_meshes": [(100, 1), (400, 4)], "step_modes": 4, "step_t_end": 2.0, "step_repeats": 2,
+    "meshes": [(50, 1), (100, 1)],
 }
 LINEAR = {"modes": 4, "dt": 1e-3}  # the unstiffened runs: the scene's own discretization
 
@@ -162,8 +162,9 @@ def benchmark(cfg: dict) -> tuple[dict, list[str], dict]:
         [[f"{m['ws']:g}", f"{m['max_abs_tip_uy']:.5f}", f"{m['peak_beam']:.5f}", f"{m['peak_difference']:+.2e}",
           f"{m['error_beam']:.2e}", m["steps"], f"{m['loop_seconds']:.3f}", f"{m['microseconds_per_step']:.1f}",
           f"{m['beam_seconds']:.2f}"] for m in result["references"]],
-        "the flexcreep-vs-beam difference is the modelling difference (2-D plane-stress plate: shear, "
-        "Poisson, the tip face's mean vs the centreline; the beam: 5 modes, DOP853 rtol 1e-10).\n"
+        "flexcreep vs beam = the modelling difference (2-D plane-stress plate: shear, Poisson, clamped "
+        "face, tip-face mean vs centreline) plus the reference's own mesh error (see the mesh table); it is "
+        "the floor of every 'err vs beam' below. Beam: 5 modes, DOP853 rtol 1e-10.\n"
         f"clamped bending frequencies [Hz]: flexcreep {', '.join(f'{f:.4f}' for f in f_fe[:3])}; "
         f"beam {', '.join(f'{f:.4f}' for f in f_beam)}"))
 
@@ -207,12 +208,14 @@ def benchmark(cfg: dict) -> tuple[dict, list[str], dict]:
     texts.append(table(
         f"Per-step cost vs mesh ({n} modes, ws {cfg['ws'][0]:g}, dt 1e-3, t_end {cfg['step_t_end']:g} s, "
         f"best of {cfg['step_repeats']})",
-        ["mesh", "dofs", "modes", "mesh [s]", "assembly [s]", "eig [s]", "steps", "loop [s]", "µs/step"],
+        ["mesh", "dofs", "modes", "mesh [s]", "assembly [s]", "eig [s]", "steps", "loop [s]", "µs/step",
+         "median µs/step"],
         [[r["mesh"], r["dofs"], r["modes"], f"{r['wall_seconds'].get('mesh', 0):.3f}",
           f"{r['wall_seconds'].get('assembly', 0):.3f}", f"{r['wall_seconds'].get('eigenproblem', 0):.3f}",
-          r["steps"], f"{r['wall_seconds']['time stepping']:.3f}", f"{r['microseconds_per_step']:.1f}"]
-         for r in result["per_step"]],
-        "set-up (mesh, assembly incl. the modal reduction and K_σ, eigenproblem) grows with the mesh; "
+          r["steps"], f"{r['wall_seconds']['time stepping']:.3f}", f"{r['microseconds_per_step']:.1f}",
+          f"{np.median(r['all_microseconds_per_step']):.1f}"] for r in result["per_step"]],
+        "phases and loop of the best run (by loop time); µs/step = loop / steps incl. probe recording. "
+        "Set-up (mesh, assembly incl. the modal reduction and K_σ, eigenproblem) grows with the mesh; "
         "the time loop sees only the n × n reduced arrays."))
 
     # 4. Mesh convergence (the reference's modes and dt; its own mesh is reused).
@@ -230,16 +233,18 @@ def benchmark(cfg: dict) -> tuple[dict, list[str], dict]:
             m["peak_change_vs_finest"] = (m["max_abs_tip_uy"] - peak_fine) / peak_fine
             m["peak_difference_beam"] = (m["max_abs_tip_uy"] - peak_beam) / peak_beam
             result["mesh"].append(m)
+    beam_peaks = ", ".join(f"{m['peak_beam']:.5f}" for m in result["references"])
     texts.append(table(
         f"Mesh convergence of the peak deflection ({R['modes']} modes, dt {R['dt']:g}, P2)",
         ["ws [rad/s]", "mesh", "dofs", "f1 [Hz]", "max|uy| [m]", "vs finest", "err tip_uy vs finest", "vs beam peak",
-         "total [s]"],
+         "err vs beam", "total [s]"],
         [[f"{m['ws']:g}", m["label"], m["dofs"], f"{m['f1_hz']:.5f}", f"{m['max_abs_tip_uy']:.5f}",
           f"{m['peak_change_vs_finest']:+.2e}", f"{m['error_ref']:.2e}", f"{m['peak_difference_beam']:+.2e}",
-          f"{m['wall_seconds']['total']:.2f}"] for m in result["mesh"]],
+          f"{m['error_beam']:.2e}", f"{m['wall_seconds']['total']:.2f}"] for m in result["mesh"]],
         f"vs finest = (peak − peak on {mesh_label(2, cfg['meshes'][-1])}) / that peak; err tip_uy vs finest = "
         "max_t |tip_uy − tip_uy_finest| / max_t |tip_uy_finest|; vs beam peak = relative peak difference "
-        "to the 1-D beam."))
+        f"to the 1-D beam (peaks {beam_peaks} m), err vs beam = history error against it; f1 of the beam "
+        f"{f_beam[0]:.5f} Hz."))
 
     # 5. Without geometric stiffening: the divergence.
     print("== 5. without geometric stiffening ==", flush=True)
@@ -272,12 +277,13 @@ def benchmark(cfg: dict) -> tuple[dict, list[str], dict]:
 
 # -- plots ---------------------------------------------------------------------------------
 def plot_work_precision(result: dict, path: Path) -> None:
-    fig, ax = plt.subplots(figsize=(8.5, 6))
+    fig, ax = plt.subplots(figsize=(11.5, 6))
     floor = 1e-12
     sweeps = {"modes": ("o", "C0", lambda r: f"{r['modes']}"), "dt": ("^", "C1", lambda r: f"{r['dt']:g}"),
               "rho_inf": ("s", "C2", lambda r: f"ρ∞ {r['rho_inf']:g}")}
     rho_dt = result["rho_inf"][0]["dt"] if result["rho_inf"] else None
-    names = {"modes": "modes", "dt": "time step", "rho_inf": f"rho_inf at dt {rho_dt:g}"}
+    names = {"modes": "modes", "dt": "time step",
+             "rho_inf": f"ρ∞ 0.9 / 1 at dt {rho_dt:g} (0.9 = the dt point)"}
     for key, (marker, color, label) in sweeps.items():
         for ws, line, face in zip(result["ws"], ("-", "--"), (color, "none")):
             rows = [r for r in result[key] if r["ws"] == ws]
@@ -288,13 +294,14 @@ def plot_work_precision(result: dict, path: Path) -> None:
             ax.loglog(x, y, marker=marker, color=color, markerfacecolor=face, linestyle=line,
                       label=f"{names[key]}, ωs = {ws:g}")
             for i, (xi, yi, r) in enumerate(zip(x, y, rows)):
+                if key == "rho_inf" and r["rho_inf"] == 0.9:
+                    continue  # the same run as the time-step sweep's point at this dt
                 right = (i + (ws != result["ws"][0])) % 2 == 0
                 ax.annotate(label(r), (xi, yi), textcoords="offset points", xytext=(5, 3) if right else (-5, -9),
                             ha="left" if right else "right", fontsize=7, color=color)
     for ref, line in zip(result["references"], ("-", "--")):
-        ax.axhline(ref["error_beam"], color="0.4", linestyle=line, linewidth=0.8)
-        ax.annotate(f"flexcreep ref vs beam, ωs = {ref['ws']:g}", (ax.get_xlim()[0], ref["error_beam"]),
-                    textcoords="offset points", xytext=(4, 3), fontsize=7, color="0.3")
+        ax.axhline(ref["error_beam"], color="0.4", linestyle=line, linewidth=0.8,
+                   label=f"flexcreep ref vs 1-D beam (plate vs beam), ωs = {ref['ws']:g}")
     R = result["reference"]
     ax.set_xlabel("wall time of the time loop [s]")
     ax.set_ylabel("max_t |tip_uy − ref| / max_t |ref|")
@@ -302,7 +309,7 @@ def plot_work_precision(result: dict, path: Path) -> None:
                  f"ref: {R['modes']} modes, dt {R['dt']:g}, P2 [{R['divisions'][0]},{R['divisions'][1]}] "
                  "(modes sweep at the ref dt; dt sweep at the ref modes)", fontsize=10)
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=7, loc="lower left")
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     fig.tight_layout()
     fig.savefig(path, dpi=130)
     plt.close(fig)
@@ -326,10 +333,16 @@ def plot_tip(curves: dict, ws_list, path: Path) -> None:
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
     ax2.set_yscale("symlog", linthresh=1.0)
+    lo, hi = ax2.get_ylim()
+    top = int(np.ceil(np.log10(max(abs(lo), abs(hi), 10.0))))
+    step = max(1, int(np.ceil(top / 8)))
+    decades = range(step, top + 1, step)
+    ax2.set_yticks(sorted([-(10.0**k) for k in decades if -(10.0**k) >= lo] + [0.0] +
+                          [10.0**k for k in decades if 10.0**k <= hi]))
     ax2.set_ylabel("tip_uy [m] (symlog, linear within ±1 m)")
     ax2.set_xlabel("t [s]")
-    ax2.set_title("Without geometric stiffening: divergence once θ̇ passes ω₁ ≈ 3.8 rad/s "
-                  "(stiffened dotted)", fontsize=10)
+    ax2.set_title("Without geometric stiffening: divergence once dθ/dt passes ω₁ ≈ 3.8 rad/s "
+                  "(stiffened runs dotted)", fontsize=10)
     ax2.grid(True, which="major", alpha=0.3)
     ax2.legend(fontsize=7, loc="lower left")
     fig.tight_layout()

@@ -16,7 +16,10 @@ from flexcreep.materials.thermal import TemperatureField, normal_eigenstrain
 
 class Eigenstrains:
     def __init__(self, bridge: QuadratureBridge, material, model: str,
-                 temperature: TemperatureField | None = None, thermal_shock: bool = False):
+                 temperature: TemperatureField | None = None, thermal_shock: bool = False,
+                 frozen: np.ndarray | None = None):
+        """``frozen``: an eigenstrain fixed in time at the points (e.g. the creep strain
+        left by a creep phase), in the element model's layout."""
         self.bridge = bridge
         self.material = material
         self.model = model
@@ -24,6 +27,12 @@ class Eigenstrains:
         self.temperature = temperature
         self.thermal_shock = thermal_shock
         self._volume = bridge.comm.allreduce(bridge.weights.sum())
+        self.frozen = frozen
+
+    @property
+    def active(self) -> bool:
+        """Whether there is any eigenstrain at all."""
+        return self.temperature is not None or self.frozen is not None
 
     @property
     def steady(self) -> bool:
@@ -34,7 +43,7 @@ class Eigenstrains:
 
     def strain(self, t: float) -> np.ndarray:
         """ε* at the points, (N, ncomp)."""
-        eps = np.zeros((self.bridge.n_points, self.D.shape[0]))
+        eps = np.zeros((self.bridge.n_points, self.D.shape[0])) if self.frozen is None else self.frozen.copy()
         if self.temperature is not None:
             T = self.temperature_at(t)
             rise = T - self.temperature.reference
@@ -51,14 +60,23 @@ class Eigenstrains:
         return (self.bridge.strain(eta) - self.strain(t)) @ self.D.T
 
     def von_mises(self, t: float, eta: np.ndarray) -> np.ndarray:
-        """Equivalent stress (Eq. 29) at the points; 2-D links complete (xx, yy, xy) with σ_zz:
-        0 in plane stress; in plane strain ν(σ_xx + σ_yy) − E α ΔT, where the isotropic
-        thermal eigenstrain folded in-plane is (1 + ν) α ΔT."""
+        """Equivalent stress (Eq. 29) at the points. Plane strain completes the in-plane
+        stress with σ_zz = ν(σ_xx + σ_yy) − E α ΔT (exact for the isotropic thermal
+        eigenstrain, which the element model folds in-plane as (1 + ν) α ΔT)."""
         sigma = self.stress(t, eta)
-        if self.model == "3d":
-            return von_mises(sigma, "3d")
-        zz = np.zeros(len(sigma))
+        zz = None
         if self.model == "plane_strain":
             zz = self.material.nu * (sigma[:, 0] + sigma[:, 1]) - self.material.E * self.strain(t)[:, 0] / (
                 1 + self.material.nu)
-        return von_mises(np.column_stack([sigma[:, 0], sigma[:, 1], zz, sigma[:, 2]]), "plane_strain")
+        return equivalent_stress(sigma, zz)
+
+
+def equivalent_stress(sigma: np.ndarray, zz: np.ndarray | None = None) -> np.ndarray:
+    """Von Mises stress of stress vectors in any layout: 3-D (6), full plane (xx, yy, zz, xy),
+    or in-plane (xx, yy, xy) completed with σ_zz = ``zz`` (0: plane stress)."""
+    if sigma.shape[1] == 6:
+        return von_mises(sigma, "3d")
+    if sigma.shape[1] == 4:
+        return von_mises(sigma, "plane_strain")
+    zz = np.zeros(len(sigma)) if zz is None else zz
+    return von_mises(np.column_stack([sigma[:, 0], sigma[:, 1], zz, sigma[:, 2]]), "plane_strain")

@@ -21,9 +21,11 @@ from flexcreep.fem._compat import DOLFINX_VERSION
 from flexcreep.fem.body import BodyModel, FlexibleBody
 from flexcreep.fem.mesh import LinkGeometry, MeshSpec, link_mesh, msh_path
 from flexcreep.coupling.eigenstrains import Eigenstrains
+from flexcreep.coupling.phases import CreepPhaseFailed, creep_phase
 from flexcreep.fem.quadrature import QuadratureBridge
 from flexcreep.io.probes import ProbeSeries
 from flexcreep.io.xdmf import BodyXDMF
+from flexcreep.materials.creep import CreepLaw
 from flexcreep.materials.thermal import TemperatureField
 from flexcreep.multibody.integrators import GeneralizedAlpha, State
 from flexcreep.multibody.motion import PrescribedAngle
@@ -43,6 +45,19 @@ class BodyPlan:
     temperature: TemperatureField | None = None
     thermal_shock: bool = False
     thermal_correction: bool = True  # add the static thermal response to the modal basis
+    creep_law: CreepLaw | None = None
+    creep_k: float = 1.0  # the paper's dynamic-creep coefficient
+
+
+@dataclass
+class CreepPhasePlan:
+    """A quasi-static creep phase held at ``pose`` for ``duration`` seconds (adaptive steps)."""
+
+    duration: float
+    pose: float
+    max_increment: float = 1e-4
+    first_step: float = 1.0
+    max_steps: int = 2000
 
 
 @dataclass
@@ -61,6 +76,7 @@ class RunPlan:
     xdmf: bool = True
     plots: bool = True
     active_terms: dict[str, str] = field(default_factory=dict)  # term -> why it is active
+    creep_phase: CreepPhasePlan | None = None
 
 
 class RunFailed(RuntimeError):
@@ -111,16 +127,33 @@ def run(plan: RunPlan, out: Path, comm: MPI.Comm = MPI.COMM_WORLD, progress: boo
     t_start = time.perf_counter()
     (bplan,) = plan.bodies
     body = build_body(bplan, comm, timer)
+    material, model = bplan.model.material, body.element_model
+    creep = None
+    if plan.creep_phase is not None and bplan.creep_law is not None:
+        with timer.phase("creep phase"):
+            thermal = Eigenstrains(QuadratureBridge(body), material, model, bplan.temperature, bplan.thermal_shock)
+            try:
+                creep = creep_phase(body, thermal.bridge, thermal, bplan, plan.creep_phase, plan.gravity, progress)
+            except CreepPhaseFailed as err:
+                if comm.rank == 0:
+                    err.history.write_csv(out / "creep.csv")
+                raise RunFailed(f"{plan.name}: {err}; the creep history so far is in {out / 'creep.csv'}") from None
+        if comm.rank == 0:
+            creep.history.write_csv(out / "creep.csv")
     with timer.phase("assembly"):
+        corrections = []
         if bplan.temperature is not None and bplan.thermal_correction:
             rise = body.temperature_rise(bplan.temperature)
-            body.add_static_corrections([body.eigenstrain_load_form(body.thermal_stress(rise))])
+            corrections.append(body.eigenstrain_load_form(body.thermal_stress(rise)))
+        if creep is not None:  # the crept shape, so that the basis holds the creep phase's end state
+            corrections.append(creep.statics.load_vector(creep.eigenstrain @ material.D(model).T))
+        if corrections:
+            body.add_static_corrections(corrections)
         reduced = body.reduce(bplan.n_modes, bplan.stiffening_states)
-    with timer.phase("assembly"):
-        eigen = Eigenstrains(QuadratureBridge(body), bplan.model.material, body.element_model,
-                             bplan.temperature, bplan.thermal_shock)
+        eigen = Eigenstrains(QuadratureBridge(body), material, model, bplan.temperature, bplan.thermal_shock,
+                             frozen=None if creep is None else creep.eigenstrain)
     load = None
-    if bplan.temperature is not None:
+    if eigen.active:
         load = eigen.load(0.0) if eigen.steady else eigen.load
     system = SwingingLink(reduced, bplan.motion, plan.gravity, load)
     integrator = GeneralizedAlpha(plan.rho_inf, plan.dt, rtol=plan.newton_rtol)
@@ -144,13 +177,16 @@ def run(plan: RunPlan, out: Path, comm: MPI.Comm = MPI.COMM_WORLD, progress: boo
         series.record(s.t, [*(tip @ s.q), d.joint_torque, d.joint_force[0], d.joint_force[1],
                             d.kinetic, d.strain, d.gravity, d.energy, work])
 
-    cell_fields = ("von_mises",) + (("temperature",) if bplan.temperature is not None else ())
+    cell_fields = (("von_mises",) + (("temperature",) if bplan.temperature is not None else ())
+                   + (("creep_strain",) if creep is not None else ()))
     writer = BodyXDMF(body, out / f"{bplan.name}.xdmf", eigen.bridge, cell_fields) if plan.xdmf else None
 
     def write(s: State):
         fields = {"von_mises": eigen.von_mises(s.t, s.q)}
         if bplan.temperature is not None:
             fields["temperature"] = eigen.temperature_at(s.t)
+        if creep is not None:
+            fields["creep_strain"] = creep.p
         writer.write(s.t, s.q, system.frame(s.t).rotation, fields)
 
     steps_done = 0
@@ -203,6 +239,13 @@ def run(plan: RunPlan, out: Path, comm: MPI.Comm = MPI.COMM_WORLD, progress: boo
         },
         "probes": series.extremes(),
     }
+    if creep is not None:
+        summary["creep_phase"] = {
+            "duration_s": plan.creep_phase.duration, "pose_rad": plan.creep_phase.pose,
+            "steps": creep.steps, "rejected_steps": creep.rejected,
+            "final": dict(zip(creep.history.columns, creep.history.data[-1, 1:].tolist())),
+            "law": type(bplan.creep_law).__name__, "k": bplan.creep_k,
+        }
     if comm.rank == 0:
         series.write_csv(out / "probes.csv")
         (out / "summary.json").write_text(json.dumps(summary, indent=2))

@@ -146,6 +146,25 @@ class FlexibleBody:
             raise RuntimeError(f"body {self.name!r}: static solve failed (KSP reason {reason})")
         return u
 
+    def solve_static_vector(self, b: PETSc.Vec) -> fem.Function:
+        """K u = b for an assembled load vector (clamped joint), by LU."""
+        K = _compat.assemble_matrix(self.stiffness_form(), self.bcs, diagonal=1.0)
+        rhs = b.copy()
+        fem.petsc.set_bc(rhs, self.bcs)
+        ksp = PETSc.KSP().create(self.comm)
+        ksp.setOptionsPrefix(f"flexcreep_{self.name}_static_")
+        ksp.setOperators(K)
+        ksp.setType("preonly")
+        ksp.getPC().setType("lu")
+        ksp.getPC().setFactorSolverType("mumps")
+        ksp.setFromOptions()
+        u = fem.Function(self.V)
+        ksp.solve(rhs, _compat.petsc_vec(u))
+        if ksp.getConvergedReason() <= 0:
+            raise RuntimeError(f"body {self.name!r}: static solve failed (KSP reason {ksp.getConvergedReason()})")
+        u.x.scatter_forward()
+        return u
+
     def tip_average(self, u: fem.Function) -> np.ndarray:
         """Mean displacement of the tip face (3 components, zero z in 2-D)."""
         tip = np.zeros(3)
@@ -199,7 +218,8 @@ class FlexibleBody:
         return self.omegas[:n]
 
     def add_static_corrections(self, load_forms) -> int:
-        """Append to the basis the static responses K⁻¹f of the given load forms (clamped),
+        """Append to the basis the static responses K⁻¹f of the given loads (UFL forms or
+        assembled vectors; clamped),
         M-orthonormalised against it (Gram–Schmidt, twice). A modal basis of vibration
         modes misses the deformation of loads such as eigenstrains (e.g. the lateral
         thermal expansion of a link); one correction vector per load makes the quasi-static
@@ -207,8 +227,8 @@ class FlexibleBody:
         M = _compat.assemble_matrix(self.mass_form(), self.bcs, diagonal=0.0)
         work = M.createVecLeft()
         added = 0
-        for form in load_forms:
-            u = self.solve_static(form)
+        for load in load_forms:
+            u = self.solve_static_vector(load) if isinstance(load, PETSc.Vec) else self.solve_static(load)
             vec = _compat.petsc_vec(u)
             M.mult(vec, work)
             initial = np.sqrt(vec.dot(work))

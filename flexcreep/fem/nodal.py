@@ -83,6 +83,13 @@ class NodalStatics:
         raise NewtonFailure(f"body {body.name!r}: quasi-static Newton did not converge in "
                             f"{max_iterations} iterations (|R| = {norm:.3e}, tolerance {rtol * scale:.3e})")
 
+    def load_vector(self, stress: np.ndarray) -> PETSc.Vec:
+        """∫ Bᵀ σ dV of a stress given at the points (e.g. D ε*, an eigenstrain's load)."""
+        self._write(self._sigma, stress)
+        b = fem.petsc.assemble_vector(self._internal)
+        b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
+        return b
+
     def _write(self, function, values):
         array = function.x.array
         n = values.size

@@ -586,7 +586,7 @@ def _to_sympy(text: str, symbols: Mapping[str, Any], prefix: str):
         tree = ast.parse(source, mode="eval")
     except (SyntaxError, tokenize.TokenError) as exc:
         raise ValueError(
-            f"{prefix}.text = {text!r} is not allowed: not a valid expression "
+            f"{prefix}.expression = {text!r} is not allowed: not a valid expression "
             f"({getattr(exc, 'msg', None) or exc.args[0]})"
         ) from None
 
@@ -598,7 +598,7 @@ def _to_sympy(text: str, symbols: Mapping[str, Any], prefix: str):
     if unknown:
         allowed = ", ".join(list(symbols) + list(funcs))
         raise ValueError(
-            f"{prefix}.text = {text!r} is not allowed: unknown name(s) "
+            f"{prefix}.expression = {text!r} is not allowed: unknown name(s) "
             f"{', '.join(repr(u) for u in unknown)}; allowed names are {allowed}"
         )
 
@@ -612,7 +612,7 @@ def _to_sympy(text: str, symbols: Mapping[str, Any], prefix: str):
 
     def bad(node: ast.AST, what: str) -> ValueError:
         seg = ast.get_source_segment(source, node) or type(node).__name__
-        return ValueError(f"{prefix}.text = {text!r} is not allowed: {what} {seg!r}")
+        return ValueError(f"{prefix}.expression = {text!r} is not allowed: {what} {seg!r}")
 
     def conv(node: ast.AST):
         if isinstance(node, ast.Expression):
@@ -696,7 +696,7 @@ class RateExpression(CreepLaw):
 
         pre = self.name
         if not isinstance(self.text, str) or not self.text.strip():
-            raise ValueError(f"{pre}.text = {self.text!r} is not allowed: need a non-empty string")
+            raise ValueError(f"{pre}.expression = {self.text!r} is not allowed: need a non-empty string")
         if not isinstance(self.parameters, Mapping):
             raise ValueError(
                 f"{pre}.parameters = {self.parameters!r} is not allowed: "
@@ -743,7 +743,7 @@ class RateExpression(CreepLaw):
     def _eval(self, fn: Callable, s, p, t, T) -> np.ndarray:
         if self._uses_T and T is None:  # type: ignore[attr-defined]
             raise ValueError(
-                f"T = None is not allowed: {self.name}.text = {self.text!r} uses T (kelvin)"
+                f"T = None is not allowed: {self.name}.expression = {self.text!r} uses T (kelvin)"
             )
         Tv = np.nan if T is None else np.asarray(T, dtype=np.float64)
         with np.errstate(all="ignore"):
@@ -763,3 +763,28 @@ class RateExpression(CreepLaw):
 
     def _rate(self, s, p, t, T, theta) -> np.ndarray:
         return theta * self._eval(self._f, s, p, t, T)  # type: ignore[attr-defined]
+
+
+#: Scene name of each law -> (class, the scene fields it takes, in constructor order).
+LAWS: dict[str, tuple[type, tuple[str, ...]]] = {
+    "norton": (Norton, ("A", "n")),
+    "bailey_norton_time": (BaileyNortonTime, ("A", "m", "n")),
+    "bailey_norton_strain": (BaileyNortonStrain, ("A", "m", "n")),
+    "andrade": (Andrade, ("beta", "kappa", "E")),
+    "garofalo": (Garofalo, ("C_t", "q", "r", "C_s", "n")),
+    "expression": (RateExpression, ("expression", "parameters")),
+}
+
+
+def law_from_fields(law: str, fields: Mapping[str, Any], *, E: float, parameters: Mapping[str, float],
+                    activation_energy: float = 0.0, name: str = "creep") -> CreepLaw:
+    """Build a law from a scene's creep table (its missing fields raise ValueError)."""
+    if law not in LAWS:
+        raise ValueError(f"{name}.law = {law!r} is not allowed: need one of {', '.join(LAWS)}")
+    cls, keys = LAWS[law]
+    values = {**fields, "E": E, "parameters": dict(parameters)}
+    missing = [k for k in keys if values.get(k) is None]
+    if missing:
+        raise ValueError(f"{name}: creep.law = {law!r} needs {', '.join(missing)}")
+    arrhenius = activation_energy if activation_energy > 0 else None
+    return cls(*(values[k] for k in keys), arrhenius=arrhenius, name=name)

@@ -99,8 +99,13 @@ class SwingingLink:
         return R, self.terms.M, damping, stiff
 
     def static_gravity_deflection(self, t: float) -> np.ndarray:
-        """η of the static equilibrium under gravity alone at the pose θ(t): K η = Cᵀ g_body."""
-        return np.linalg.solve(self.body.K, self._Ct @ self.gravity_body(self.motion.angle(t)))
+        """η of the static equilibrium at the pose θ(t) under gravity and the eigenstrain
+        loads, without inertia: K η = Cᵀ g_body + f_T (the link resting at its pose)."""
+        rhs = self._Ct @ self.gravity_body(self.motion.angle(t))
+        if self.eigenstrain_load is not None:
+            f_T = self.eigenstrain_load
+            rhs = rhs + (f_T(t) if callable(f_T) else f_T)
+        return np.linalg.solve(self.body.K, rhs)
 
     def quasi_static_deflection(self, t: float) -> np.ndarray:
         """η in equilibrium with every load at t (gravity, centrifugal, Euler) for η̇ = η̈ = 0.

@@ -5,9 +5,10 @@ from __future__ import annotations
 import numpy as np
 import sympy
 
-from flexcreep.coupling.run import BodyPlan, RunPlan
+from flexcreep.coupling.run import BodyPlan, CreepPhasePlan, RunPlan
 from flexcreep.fem.body import BodyModel
 from flexcreep.fem.mesh import LinkGeometry, MeshSpec
+from flexcreep.materials.creep import law_from_fields
 from flexcreep.materials.elastic import IsotropicElastic
 from flexcreep.materials.thermal import TemperatureField
 from flexcreep.multibody.motion import PrescribedAngle
@@ -31,7 +32,15 @@ def build(scene: dict) -> RunPlan:
         xdmf=out["xdmf"],
         plots=out["plots"],
         active_terms=active_terms(bodies, gravity),
+        creep_phase=_creep_phase(scene["creep_phase"], bodies[0].motion),
     )
+
+
+def _creep_phase(c: dict, motion: PrescribedAngle) -> CreepPhasePlan | None:
+    if c["duration"] == 0:
+        return None
+    pose = motion.angle(0.0) if c["pose"] is None else c["pose"]
+    return CreepPhasePlan(c["duration"], pose, c["max_increment"], c["first_step"], c["max_steps"])
 
 
 def _body(b: dict, index: int, parameters: dict, gravity: np.ndarray) -> BodyPlan:
@@ -53,7 +62,11 @@ def _body(b: dict, index: int, parameters: dict, gravity: np.ndarray) -> BodyPla
     return BodyPlan(b["name"], geometry, mesh, model, b["modes"]["count"], motion, stiffening,
                     stiffening_states(b, motion, gravity) if stiffening else (),
                     temperature=temperature, thermal_shock=temp["thermal_shock"],
-                    thermal_correction=b["modes"]["thermal_correction"])
+                    thermal_correction=b["modes"]["thermal_correction"],
+                    creep_law=None if b["creep"]["law"] == "none" else law_from_fields(
+                        b["creep"]["law"], b["creep"], E=mat["E"], parameters=parameters,
+                        activation_energy=b["creep"]["activation_energy"], name=f"bodies[{index}].creep"),
+                    creep_k=b["creep"]["k"])
 
 
 def stiffening_states(b: dict, motion: PrescribedAngle, gravity: np.ndarray) -> tuple[str, ...]:
@@ -85,6 +98,9 @@ def active_terms(bodies: list[BodyPlan], gravity: np.ndarray) -> dict[str, str]:
         if b.temperature is not None:
             terms["thermal load f_T (Eq. 12)"] = f"{b.temperature.kind} temperature on {b.name!r}" + (
                 ", with thermal shock (Eq. 15)" if b.thermal_shock else "")
+        if b.creep_law is not None:
+            terms["creep eigenstrain (Eqs. 1-8, 12)"] = (f"{type(b.creep_law).__name__} on {b.name!r}, "
+                                                        f"dynamic-creep k = {b.creep_k}")
         if b.stiffening_states:
             terms["geometric stiffening K_σ"] = f"unit states {', '.join(b.stiffening_states)} on {b.name!r}"
     if np.any(gravity != 0):

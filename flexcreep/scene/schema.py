@@ -134,6 +134,40 @@ FIELDS: tuple[Field, ...] = (
           "log sqrt tanh Abs Min Max pi).", None, unit="K", bad=("300 + q*x",)),
     Field(B + "temperature.thermal_shock", "bool", "Add the thermal-shock strain of Eq. 15, "
           "α (T_av − T) with T_av the body's volume-average temperature.", False, bad=("yes",)),
+    Field(B + "creep.law", "str", "Creep law (paper Eqs. 1–6): `none`, `norton` (ε̇ = A σⁿ), "
+          "`bailey_norton_time` (ε = A σᵐ tⁿ, Eq. 5), `bailey_norton_strain` (Eq. 6), `andrade` "
+          "(ε = ε0[(1 + β t^⅓) e^{κt} − 1], ε0 = σ/E, Eq. 2), `garofalo` (ε = C_t σ^q (1 − e^{−rt}) "
+          "+ C_s σⁿ t, Eq. 3) or `expression` (ε̇ = β(sigma, p, t, T), Eq. 1). Multiaxial through "
+          "the von Mises stress and the Prandtl–Reuss direction.", "none",
+          choices=("none", "norton", "bailey_norton_time", "bailey_norton_strain", "andrade", "garofalo",
+                   "expression"), bad=("power",)),
+    Field(B + "creep.A", "float", "Coefficient A of Norton / Bailey–Norton (stress in Pa, time in s).",
+          None, check=positive, bad=(0.0,), allowed="> 0"),
+    Field(B + "creep.m", "float", "Stress exponent m of Bailey–Norton.", None, check=positive, bad=(-1.0,),
+          allowed="> 0"),
+    Field(B + "creep.n", "float", "Exponent n: Norton/Garofalo stress exponent, Bailey–Norton time "
+          "exponent.", None, check=positive, bad=(0.0,), allowed="> 0"),
+    Field(B + "creep.beta", "float", "Andrade's transient coefficient β.", None, check=non_negative,
+          unit="s^-1/3", bad=(-1e-6,), allowed="≥ 0"),
+    Field(B + "creep.kappa", "float", "Andrade's steady coefficient κ.", None, check=non_negative,
+          unit="1/s", bad=(-1e-6,), allowed="≥ 0"),
+    Field(B + "creep.C_t", "float", "Garofalo transient amplitude C_t (ε_t = C_t σ^q).", None,
+          check=non_negative, bad=(-1.0,), allowed="≥ 0"),
+    Field(B + "creep.q", "float", "Garofalo transient stress exponent q.", None, check=positive,
+          bad=(0.0,), allowed="> 0"),
+    Field(B + "creep.r", "float", "Garofalo transient rate r.", None, check=positive, unit="1/s",
+          bad=(0.0,), allowed="> 0"),
+    Field(B + "creep.C_s", "float", "Garofalo steady coefficient C_s (ε̇_s = C_s σⁿ).", None,
+          check=non_negative, bad=(-1.0,), allowed="≥ 0"),
+    Field(B + "creep.expression", "str", "ε̇_c = β(sigma, p, t, T) for `expression` (sigma: von Mises "
+          "[Pa], p: equivalent creep strain, t [s], T [K]; [parameters] names allowed).", None,
+          unit="1/s", bad=("sigma**",)),
+    Field(B + "creep.k", "float", "The paper's dynamic-creep coefficient k: the creep strain is k "
+          "times the law's (docs/theory.md).", 1.0, check=in_range(0.5, 1.0, lo_open=True),
+          bad=(0.5, 1.2), allowed="0.5 < k ≤ 1"),
+    Field(B + "creep.activation_energy", "float", "Arrhenius factor exp(−Q/RT) on the creep rate "
+          "(needs a temperature field); 0: none.", 0.0, check=non_negative, unit="J/mol", bad=(-1.0,),
+          allowed="≥ 0"),
     Field(B + "geometric_stiffening", "bool", "Add the geometric stiffness K_σ of the rigid-body "
           "inertia and gravity stresses (needed above the first bending frequency, e.g. spin-up).",
           False, bad=("on",)),
@@ -151,6 +185,20 @@ FIELDS: tuple[Field, ...] = (
           "integral from `angle0`.", None, unit="rad/s", bad=("cos(",), allowed="expression of t"),
     Field(B + "joint.angle0", "float", "θ(0) when `rate` is given.", 0.0, unit="rad",
           check=lambda v: None if math.isfinite(v) else "a finite value", bad=(math.inf,), allowed="finite"),
+    Field("creep_phase.duration", "float", "Length of a quasi-static creep phase before the dynamic "
+          "phase (0: none): the link is held at `pose` under gravity and temperature while it creeps "
+          "(full nodal finite elements); its creep strain then loads the dynamic phase.", 0.0,
+          check=non_negative, unit="s", bad=(-1.0,), allowed="≥ 0"),
+    Field("creep_phase.pose", "float", "Joint angle held during the creep phase (default: θ(0)).",
+          None, unit="rad", check=lambda v: None if math.isfinite(v) else "a finite value",
+          bad=(math.nan,), allowed="finite"),
+    Field("creep_phase.max_increment", "float", "Adaptive step control: the largest equivalent "
+          "creep-strain increment allowed in one step.", 1.0e-4, check=in_range(0.0, 0.1, lo_open=True),
+          bad=(0.0, 1.0), allowed="0 < value ≤ 0.1"),
+    Field("creep_phase.first_step", "float", "First creep step (grows by up to 2× per step).", 1.0,
+          check=positive, unit="s", bad=(0.0,), allowed="> 0"),
+    Field("creep_phase.max_steps", "int", "Stop with an error beyond this many creep steps.", 2000,
+          check=in_range(1, 10**7), bad=(0,), allowed="1..10⁷"),
     Field("simulation.t_end", "float", "End time of the dynamic phase.", 0.2, check=positive,
           unit="s", bad=(0.0, -1.0), allowed="> 0"),
     Field("simulation.dt", "float", "Time step (fixed).", 1.0e-4, check=positive, unit="s", bad=(0.0,),
@@ -234,10 +282,17 @@ def validate(raw: dict, base: Path = Path(".")) -> dict:
     if len(bodies) != 1:
         raise SceneError(f"bodies: {len(bodies)} bodies given; this version runs exactly 1")
     scene = _validate_tree(raw, prefix="")
-    scene["bodies"] = [_validate_body(b, i, base) for i, b in enumerate(bodies)]
+    scene["bodies"] = [_validate_body(b, i, base, scene["parameters"]) for i, b in enumerate(bodies)]
     sim = scene["simulation"]
     if sim["dt"] > sim["t_end"]:
         raise SceneError(f"simulation.dt = {sim['dt']} is larger than simulation.t_end = {sim['t_end']}")
+    creeping = [b["creep"]["law"] != "none" for b in scene["bodies"]]
+    if scene["creep_phase"]["duration"] > 0 and not any(creeping):
+        raise SceneError(f"creep_phase.duration = {scene['creep_phase']['duration']} but no body has a "
+                         "creep law (bodies[].creep.law)")
+    if any(creeping) and scene["creep_phase"]["duration"] == 0:
+        raise SceneError("bodies[].creep.law is set but creep_phase.duration = 0: in this version creep "
+                         "acts in the quasi-static creep phase; give its duration")
     from flexcreep.multibody.motion import PrescribedAngle
 
     for i, body in enumerate(scene["bodies"]):
@@ -254,7 +309,7 @@ def validate(raw: dict, base: Path = Path(".")) -> dict:
     return scene
 
 
-def _validate_body(raw, index: int, base: Path) -> dict:
+def _validate_body(raw, index: int, base: Path, parameters: dict) -> dict:
     if not isinstance(raw, dict):
         raise SceneError(f"bodies[{index}]: expected a table, got {raw!r}")
     body = _validate_tree(raw, prefix=B, label=f"bodies[{index}].")
@@ -276,6 +331,18 @@ def _validate_body(raw, index: int, base: Path) -> dict:
     joint = body["joint"]
     if (joint["angle"] is None) == (joint["rate"] is None):
         raise SceneError(f"{where}.joint: give exactly one of 'angle' or 'rate'")
+    creep = body["creep"]
+    from flexcreep.materials.creep import law_from_fields
+
+    for law in {creep["law"], "expression" if creep["expression"] else "none"} - {"none"}:
+        try:  # an expression is checked whenever it is given, as temperature expressions are
+            law_from_fields(law, creep, E=body["material"]["E"], parameters=parameters,
+                            activation_energy=creep["activation_energy"], name=f"{where}.creep")
+        except ValueError as err:
+            raise SceneError(str(err)) from None
+    if creep["activation_energy"] > 0 and body["temperature"]["kind"] == "none":
+        raise SceneError(f"{where}.creep.activation_energy = {creep['activation_energy']} needs a "
+                         f"temperature field ({where}.temperature.kind)")
     temperature = body["temperature"]
     if temperature["kind"] == "expression" and temperature["expression"] is None:
         raise SceneError(f"{where}.temperature: kind 'expression' needs temperature.expression")

@@ -511,7 +511,7 @@ def test_bad_expressions_raise(text, params, message):
     with pytest.raises(ValueError) as info:
         RateExpression(text, params)
     msg = str(info.value)
-    assert msg.startswith(f"creep.text = {text!r} is not allowed")
+    assert msg.startswith(f"creep.expression = {text!r} is not allowed")
     assert message in msg
 
 

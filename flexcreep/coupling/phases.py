@@ -1,0 +1,117 @@
+"""The quasi-static creep phase: a link held at a pose creeps for hours to years.
+
+The link is solved on its full nodal coordinates (fem.nodal): at every step the creep
+engine (materials.return_mapping) updates stress, creep strain and consistent tangent at
+the quadrature points, and Newton restores equilibrium with gravity at the held pose and
+the thermal eigenstrain. Steps adapt to the largest equivalent creep-strain increment:
+a step whose increment exceeds the target, or whose Newton fails, is reverted and cut;
+small increments let the step grow (at most 2× per step). The final creep strain, frozen,
+then loads the dynamic phase as an eigenstrain (Eq. 12, f_T with ε_c).
+"""
+
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass
+
+import numpy as np
+from mpi4py import MPI
+
+from flexcreep.coupling.eigenstrains import equivalent_stress
+from flexcreep.fem.nodal import NewtonFailure, NodalStatics
+from flexcreep.io.probes import ProbeSeries
+from flexcreep.materials.return_mapping import CreepState
+from flexcreep.materials.tensors import INPLANE
+from flexcreep.multibody.system import rotation_z
+
+
+class CreepPhaseFailed(RuntimeError):
+    """The creep phase could not continue (its history up to the last good step is kept)."""
+
+
+@dataclass
+class CreepResult:
+    eigenstrain: np.ndarray  # frozen creep strain as the FE layout's eigenstrain, (N, ncomp)
+    p: np.ndarray  # equivalent creep strain at the points, (N,)
+    statics: NodalStatics  # holds the final nodal displacement u
+    history: ProbeSeries
+    steps: int
+    rejected: int
+    t_final: float
+
+
+def fe_eigenstrain(creep_strain: np.ndarray, model: str, nu: float) -> np.ndarray:
+    """The creep strain as an eigenstrain of the element model's (in-plane) layout. Plane
+    strain folds the out-of-plane creep strain in: with ε_zz = 0 it stresses the plane
+    like an in-plane eigenstrain ν ε_c,zz (1, 1, 0)."""
+    if model == "3d":
+        return creep_strain.copy()
+    eps = creep_strain[:, INPLANE].copy()
+    if model == "plane_strain":
+        eps[:, :2] += nu * creep_strain[:, [2]]
+    return eps
+
+
+def creep_phase(body, bridge, eigen, plan, phase, gravity, progress: bool = True) -> CreepResult:
+    """Run the creep phase of one body; raise CreepPhaseFailed (history kept) on failure."""
+    material = plan.model.material
+    model = body.element_model
+    state = CreepState(material, plan.creep_law, bridge.n_points, model, k=plan.creep_k,
+                       name=f"{plan.name}.creep")
+    statics = NodalStatics(body, bridge)
+    g = np.zeros(3)
+    g[: len(gravity)] = gravity
+    external = body.vector(body.gravity_form(rotation_z(phase.pose).T @ g))
+    history = ProbeSeries([f"tip_u{c}" for c in "xyz"[: body.dim]] + ["p_max", "von_mises_max", "dt"])
+    comm = body.comm
+
+    def solve(t0, t1):
+        eps_th, T = eigen.strain(t1), eigen.temperature_at(t1)
+        statics.solve(lambda eps: state.update(eps, eps_th, t0, t1, T), external)
+
+    def record(t, dt):
+        tip = body.tip_average(statics.u)[: body.dim]
+        p_max = comm.allreduce(float(state.p.max(initial=0.0)), op=MPI.MAX)
+        vm = comm.allreduce(float(equivalent_stress(state.stress).max(initial=0.0)), op=MPI.MAX)
+        history.record(t, [*tip, p_max, vm, dt])
+
+    solve(0.0, 0.0)  # elastic equilibrium at the start of creep
+    state.commit()
+    record(0.0, 0.0)
+    t, dt, steps, rejected = 0.0, phase.first_step, 0, 0
+    report = phase.duration / 10
+    next_report = report
+    try:
+        while t < phase.duration * (1 - 1e-12):
+            dt = min(dt, phase.duration - t)
+            saved = statics.u.x.array.copy()
+            try:
+                solve(t, t + dt)
+                increment = comm.allreduce(float((state.trial.p - state.p).max(initial=0.0)), op=MPI.MAX)
+            except (NewtonFailure, FloatingPointError):
+                increment = np.inf
+            if increment > phase.max_increment:
+                state.revert()
+                statics.u.x.array[:] = saved
+                rejected += 1
+                dt *= 0.25 if not np.isfinite(increment) else max(0.1, 0.8 * phase.max_increment / increment)
+                if dt < 1e-12 * phase.duration:
+                    raise CreepPhaseFailed(f"{plan.name}: creep step fell below {dt:.3e} s at t = {t:.6g} s")
+                continue
+            state.commit()
+            t += dt
+            steps += 1
+            record(t, dt)
+            if steps >= phase.max_steps:
+                raise CreepPhaseFailed(f"{plan.name}: creep_phase.max_steps = {phase.max_steps} reached at "
+                                       f"t = {t:.6g} s of {phase.duration:g} s")
+            dt *= min(2.0, 0.8 * phase.max_increment / max(increment, 1e-300))
+            if progress and comm.rank == 0 and t >= next_report:
+                print(f"[flexcreep] creep phase: t = {t:.4g} s ({100 * t / phase.duration:.0f}%), "
+                      f"{steps} steps", file=sys.stderr, flush=True)
+                next_report += report
+    except CreepPhaseFailed as err:
+        err.history = history
+        raise
+    return CreepResult(fe_eigenstrain(state.creep_strain, model, material.nu), state.p.copy(), statics,
+                       history, steps, rejected, t)
