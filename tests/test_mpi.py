@@ -71,3 +71,19 @@ def test_two_ranks_give_the_serial_spin_up(tmp_path):
     header, serial = read_csv(tmp_path / "serial" / "probes.csv")
     _, parallel = read_csv(tmp_path / "mpi" / "probes.csv")
     assert max(probe_deviation(header, serial, parallel).values()) < 1e-8
+
+
+def test_two_ranks_give_the_serial_paper_creep_simulation(tmp_path):
+    """The paper's creep simulation 1 (1.5e6 s of Andrade creep on nodal FE, then 0.05 s of
+    the swing): the creep history and the probe series on 2 ranks equal the serial ones to
+    1e-8 of each column's peak."""
+    args = [str(ROOT / "demos" / "paper_sim1.toml"), "--quiet", "--set", "simulation.t_end=0.05",
+            "--set", "output.xdmf=false", "--set", "output.plots=false"]
+    flexcreep("run", *args, "--out", str(tmp_path / "serial"))
+    flexcreep("run", *args, "--out", str(tmp_path / "mpi"), ranks=2)
+    for name in ("probes.csv", "creep.csv"):
+        header, serial = read_csv(tmp_path / "serial" / name)
+        _, parallel = read_csv(tmp_path / "mpi" / name)
+        deviation = probe_deviation(header, serial, parallel)
+        print(name, deviation)
+        assert max(deviation.values()) < 1e-8

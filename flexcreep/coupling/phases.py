@@ -33,6 +33,7 @@ class CreepPhaseFailed(RuntimeError):
 class CreepResult:
     eigenstrain: np.ndarray  # frozen creep strain as the FE layout's eigenstrain, (N, ncomp)
     p: np.ndarray  # equivalent creep strain at the points, (N,)
+    stress: np.ndarray  # final stress at the points (the creep state's layout)
     statics: NodalStatics  # holds the final nodal displacement u
     history: ProbeSeries
     steps: int
@@ -52,16 +53,21 @@ def fe_eigenstrain(creep_strain: np.ndarray, model: str, nu: float) -> np.ndarra
     return eps
 
 
-def creep_phase(body, bridge, eigen, plan, phase, gravity, progress: bool = True) -> CreepResult:
-    """Run the creep phase of one body; raise CreepPhaseFailed (history kept) on failure."""
+def held_gravity_load(body, gravity, pose: float):
+    """The assembled gravity load on a link held at joint angle ``pose``."""
+    g = np.zeros(3)
+    g[: len(gravity)] = gravity
+    return body.vector(body.gravity_form(rotation_z(pose).T @ g))
+
+
+def creep_phase(body, bridge, eigen, plan, phase, external, bcs=None, progress: bool = True) -> CreepResult:
+    """Run the creep phase of one body under the assembled ``external`` load (clamped at the
+    joint unless ``bcs`` are given); raise CreepPhaseFailed (history kept) on failure."""
     material = plan.model.material
     model = body.element_model
     state = CreepState(material, plan.creep_law, bridge.n_points, model, k=plan.creep_k,
                        name=f"{plan.name}.creep")
-    statics = NodalStatics(body, bridge)
-    g = np.zeros(3)
-    g[: len(gravity)] = gravity
-    external = body.vector(body.gravity_form(rotation_z(phase.pose).T @ g))
+    statics = NodalStatics(body, bridge, bcs)
     history = ProbeSeries([f"tip_u{c}" for c in "xyz"[: body.dim]] + ["p_max", "von_mises_max", "dt"])
     comm = body.comm
 
@@ -113,5 +119,5 @@ def creep_phase(body, bridge, eigen, plan, phase, gravity, progress: bool = True
     except CreepPhaseFailed as err:
         err.history = history
         raise
-    return CreepResult(fe_eigenstrain(state.creep_strain, model, material.nu), state.p.copy(), statics,
-                       history, steps, rejected, t)
+    return CreepResult(fe_eigenstrain(state.creep_strain, model, material.nu), state.p.copy(),
+                       state.stress.copy(), statics, history, steps, rejected, t)

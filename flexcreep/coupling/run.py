@@ -21,7 +21,7 @@ from flexcreep.fem._compat import DOLFINX_VERSION
 from flexcreep.fem.body import BodyModel, FlexibleBody
 from flexcreep.fem.mesh import LinkGeometry, MeshSpec, link_mesh, msh_path
 from flexcreep.coupling.eigenstrains import Eigenstrains
-from flexcreep.coupling.phases import CreepPhaseFailed, creep_phase
+from flexcreep.coupling.phases import CreepPhaseFailed, creep_phase, held_gravity_load
 from flexcreep.fem.quadrature import QuadratureBridge
 from flexcreep.io.probes import ProbeSeries
 from flexcreep.io.xdmf import BodyXDMF
@@ -133,7 +133,9 @@ def run(plan: RunPlan, out: Path, comm: MPI.Comm = MPI.COMM_WORLD, progress: boo
         with timer.phase("creep phase"):
             thermal = Eigenstrains(QuadratureBridge(body), material, model, bplan.temperature, bplan.thermal_shock)
             try:
-                creep = creep_phase(body, thermal.bridge, thermal, bplan, plan.creep_phase, plan.gravity, progress)
+                external = held_gravity_load(body, plan.gravity, plan.creep_phase.pose)
+                creep = creep_phase(body, thermal.bridge, thermal, bplan, plan.creep_phase, external,
+                                    progress=progress)
             except CreepPhaseFailed as err:
                 if comm.rank == 0:
                     err.history.write_csv(out / "creep.csv")

@@ -141,3 +141,24 @@ def quadrature_space(mesh, degree: int, shape: tuple[int, ...]):
         else:
             element = ufl.TensorElement("Quadrature", cell, degree, shape=shape, quad_scheme="default")
         return dolfinx.fem.FunctionSpace(mesh, element)
+
+
+def lu_solver(comm, prefix: str):
+    """A direct (MUMPS LU) KSP with its own options prefix; reuse it, it holds a communicator."""
+    from petsc4py import PETSc
+
+    ksp = PETSc.KSP().create(comm)
+    ksp.setOptionsPrefix(prefix)
+    ksp.setType("preonly")
+    ksp.getPC().setType("lu")
+    ksp.getPC().setFactorSolverType("mumps")
+    ksp.setFromOptions()
+    return ksp
+
+
+def reassemble_matrix(A, compiled_form, bcs, diagonal: float = 1.0):
+    """Assemble a compiled bilinear form into an existing matrix (same sparsity)."""
+    A.zeroEntries()
+    dolfinx.fem.petsc.assemble_matrix(A, compiled_form, bcs=bcs, diagonal=diagonal)
+    A.assemble()
+    return A

@@ -151,17 +151,15 @@ class FlexibleBody:
         K = _compat.assemble_matrix(self.stiffness_form(), self.bcs, diagonal=1.0)
         rhs = b.copy()
         fem.petsc.set_bc(rhs, self.bcs)
-        ksp = PETSc.KSP().create(self.comm)
-        ksp.setOptionsPrefix(f"flexcreep_{self.name}_static_")
+        ksp = _compat.lu_solver(self.comm, f"flexcreep_{self.name}_static_")
         ksp.setOperators(K)
-        ksp.setType("preonly")
-        ksp.getPC().setType("lu")
-        ksp.getPC().setFactorSolverType("mumps")
-        ksp.setFromOptions()
         u = fem.Function(self.V)
         ksp.solve(rhs, _compat.petsc_vec(u))
-        if ksp.getConvergedReason() <= 0:
-            raise RuntimeError(f"body {self.name!r}: static solve failed (KSP reason {ksp.getConvergedReason()})")
+        reason = ksp.getConvergedReason()
+        for obj in (ksp, K, rhs):
+            obj.destroy()
+        if reason <= 0:
+            raise RuntimeError(f"body {self.name!r}: static solve failed (KSP reason {reason})")
         u.x.scatter_forward()
         return u
 
@@ -205,6 +203,7 @@ class FlexibleBody:
             mode = fem.Function(self.V)
             lam = eps.getEigenpair(i, _compat.petsc_vec(mode)).real
             pairs.append((lam, mode))
+        eps.destroy()
         pairs.sort(key=lambda p: p[0])
         pairs = pairs[:n]
         if pairs[0][0] <= 0:

@@ -25,9 +25,11 @@ class NewtonFailure(RuntimeError):
 
 
 class NodalStatics:
-    def __init__(self, body, bridge: QuadratureBridge):
+    def __init__(self, body, bridge: QuadratureBridge, bcs=None):
+        """``bcs``: Dirichlet conditions (default: the body's clamped joint)."""
         self.body = body
         self.bridge = bridge
+        self.bcs = body.bcs if bcs is None else bcs
         d = body.dim
         ncomp = 3 if d == 2 else 6
         self.ncomp = ncomp
@@ -40,6 +42,9 @@ class NodalStatics:
         self._jacobian = fem.form(body.depth * ufl.inner(ufl.dot(self._tangent, voigt_strain(du, d)),
                                                          voigt_strain(v, d)) * dxq)
         self._strain = fem.Expression(voigt_strain(self.u, d), bridge.points)
+        self._J = fem.petsc.create_matrix(self._jacobian)
+        self._du = self._J.createVecRight()
+        self._ksp = _compat.lu_solver(body.comm, f"flexcreep_{body.name}_statics_")
         self._n_local = bridge.n_points
 
     def strain(self) -> np.ndarray:
@@ -50,7 +55,10 @@ class NodalStatics:
     def solve(self, update, external: PETSc.Vec, rtol: float = 1e-10, max_iterations: int = 25):
         """Newton on R(u) = ∫Bᵀσ(ε(u)) − f_ext = 0 from the current u. ``update(strain)``
         returns (stress (N, c), tangent (N, c, c)) — a trial state the caller commits.
-        ``external`` is the assembled external load. Returns the iteration count."""
+        ``external`` is the assembled external load. Converged when |R| ≤ rtol |f_ext|, or
+        when a correction no longer changes u (|Δu| ≤ 1e-12 |u|: the residual is then at the
+        round-off floor of the internal forces, which are much larger than their resultant).
+        Returns the iteration count."""
         body = self.body
         scale = max(external.norm(), 1e-300)
         for iteration in range(max_iterations):
@@ -60,26 +68,27 @@ class NodalStatics:
             R = fem.petsc.assemble_vector(self._internal)
             R.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
             R.axpy(-1.0, external)
-            fem.petsc.set_bc(R, body.bcs, _compat.petsc_vec(self.u), -1.0)
+            fem.petsc.set_bc(R, self.bcs, _compat.petsc_vec(self.u), -1.0)
             norm = R.norm()
             if not np.isfinite(norm):
+                R.destroy()
                 raise FloatingPointError("quasi-static residual is not finite")
             if norm <= rtol * scale:
+                R.destroy()
                 return iteration
-            J = _compat.assemble_matrix(self._jacobian, body.bcs, diagonal=1.0)
-            ksp = PETSc.KSP().create(body.comm)
-            ksp.setOptionsPrefix(f"flexcreep_{body.name}_statics_")
-            ksp.setOperators(J)
-            ksp.setType("preonly")
-            ksp.getPC().setType("lu")
-            ksp.getPC().setFactorSolverType("mumps")
-            ksp.setFromOptions()
-            du = J.createVecRight()
-            ksp.solve(R, du)
-            if ksp.getConvergedReason() <= 0:
-                raise NewtonFailure(f"body {body.name!r}: linear solve failed ({ksp.getConvergedReason()})")
+            _compat.reassemble_matrix(self._J, self._jacobian, self.bcs)
+            self._ksp.setOperators(self._J)
+            du = self._du
+            self._ksp.solve(R, du)
+            R.destroy()
+            if self._ksp.getConvergedReason() <= 0:
+                raise NewtonFailure(f"body {body.name!r}: linear solve failed ({self._ksp.getConvergedReason()})")
             _compat.petsc_vec(self.u).axpy(-1.0, du)
             self.u.x.scatter_forward()
+            if du.norm() <= 1e-12 * _compat.petsc_vec(self.u).norm():
+                # the residual sits at the noise floor of the point updates: the update is final
+                update(self.strain())  # the trial state the caller commits matches the final u
+                return iteration + 1
         raise NewtonFailure(f"body {body.name!r}: quasi-static Newton did not converge in "
                             f"{max_iterations} iterations (|R| = {norm:.3e}, tolerance {rtol * scale:.3e})")
 
