@@ -47,6 +47,7 @@ COMMON_PKGS=(
     python3 python3-venv python3-pip
     python3-dolfinx-real python3-petsc4py-real python3-slepc4py-real
     python3-gmsh python3-mpi4py python3-scipy python3-matplotlib python3-sympy python3-pytest
+    python3-meshio python3-h5py
     openmpi-bin make ca-certificates git
 )
 case "$OS_ID:$CODENAME" in

@@ -200,3 +200,27 @@ def test_thermal_correction_mode_makes_free_thermal_bending_stress_free():
     print(f"von Mises beyond 0.3 L / constrained thermal stress: modes only {far[False]:.3f}, "
           f"with correction {far[True]:.2e}")
     assert far[True] < 1e-4 < 0.5 < far[False]
+
+
+@pytest.mark.parametrize("suffix", [".vtu", ".msh"])
+def test_temperature_from_a_file_equals_the_same_analytic_field(tmp_path, suffix):
+    """A linear temperature written as point data of a mesh file (meshio) and read back as
+    `temperature.kind = "file"` is interpolated exactly: the thermal tip deflection of the
+    held link equals the one of `kind = "linear"` to 1e-9."""
+    import meshio
+
+    x, y = np.meshgrid(np.linspace(-0.1, 1.1, 13), np.linspace(-0.1, 0.1, 5))
+    points = np.column_stack([x.ravel(), y.ravel(), np.zeros(x.size)])
+    ids = np.arange(x.size).reshape(x.shape)
+    quads = np.column_stack([ids[:-1, :-1].ravel(), ids[:-1, 1:].ravel(), ids[1:, 1:].ravel(), ids[1:, :-1].ravel()])
+    T = 400.0 + 30.0 * points[:, 0] - 2000.0 * points[:, 1]
+    path = tmp_path / f"temperature{suffix}"
+    meshio.write(path, meshio.Mesh(points, [("quad", quads)], point_data={"T": T}),
+                 **({"file_format": "gmsh22", "binary": False} if suffix == ".msh" else {}))
+    common = ["bodies.0.joint.angle=\"0\"", "bodies.0.joint.rate=", "gravity=[0.0, 0.0, 0.0]",
+              "bodies.0.material.alpha=1.2e-5", "simulation.initial=\"quasi_static\"", "simulation.t_end=0.002"]
+    _, _, from_file = run_scene(tmp_path / "file", *common, "bodies.0.temperature.kind=\"file\"",
+                                f"bodies.0.temperature.file=\"{path}\"", "bodies.0.temperature.field=\"T\"")
+    _, _, analytic = run_scene(tmp_path / "linear", *common, "bodies.0.temperature.kind=\"linear\"",
+                               "bodies.0.temperature.value=400.0", "bodies.0.temperature.gradient=[30.0, -2000.0, 0.0]")
+    assert from_file["tip_uy"][-1] == pytest.approx(analytic["tip_uy"][-1], rel=1e-9)

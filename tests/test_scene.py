@@ -450,3 +450,19 @@ def test_every_demo_scene_validates(path):
     """Each shipped demo scene passes validation (what `flexcreep validate` runs)."""
     scene = schema.load(path)
     assert scene["name"] == path.stem
+
+
+def test_temperature_file_errors_name_the_field(tmp_path):
+    """kind = "file": a missing file, and a file without the named point data, are rejected
+    before any mesh is built, naming the field and listing what the file holds."""
+    import meshio
+    import numpy as np
+
+    points = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], dtype=float)
+    path = tmp_path / "t.vtu"
+    meshio.write(path, meshio.Mesh(points, [("quad", np.array([[0, 1, 2, 3]]))], point_data={"T": np.ones(4)}))
+    base = ["bodies.0.material.alpha=1e-5", "bodies.0.temperature.kind=\"file\""]
+    with pytest.raises(schema.SceneError, match=r"bodies\[0\]\.temperature\.file = .*does not exist"):
+        schema.load(None, [*base, f"bodies.0.temperature.file=\"{tmp_path / 'nope.vtu'}\""])
+    with pytest.raises(schema.SceneError, match=r"has no point data 'temperature'; it has \['T'\]"):
+        schema.load(None, [*base, f"bodies.0.temperature.file=\"{path}\""])

@@ -23,6 +23,7 @@ import sympy
 from sympy.parsing.sympy_parser import parse_expr, standard_transformations
 
 _FUNCTIONS = ("sin", "cos", "exp", "log", "sqrt", "tanh", "Abs", "Min", "Max", "pi")
+KINDS = ("uniform", "linear", "expression", "samples")
 _SYMBOLS = {name: sympy.Symbol(name, real=True) for name in ("x", "y", "z", "t")}
 
 
@@ -43,26 +44,30 @@ def normal_eigenstrain(model: str, nu: float, value: np.ndarray) -> np.ndarray:
 @dataclass(frozen=True)
 class TemperatureField:
     """T(X, t) [K]: ``kind`` is "uniform" (``value``), "linear" (``value`` at X = 0 plus
-    ``gradient`` · X, gradient in K/m) or "expression" (sympy text in x, y, z, t [m, s]).
-    ``reference`` [K] is the stress-free temperature."""
+    ``gradient`` · X, gradient in K/m), "expression" (sympy text in x, y, z, t [m, s]) or
+    "samples" (``samples`` = (points, values), e.g. read from a file; linear
+    interpolation, steady). ``reference`` [K] is the stress-free temperature."""
 
     kind: str = "uniform"
     value: float = 293.15
     reference: float = 293.15
     gradient: tuple[float, float, float] = (0.0, 0.0, 0.0)
     expression: str | None = None
+    samples: tuple[np.ndarray, np.ndarray] | None = field(default=None, compare=False, repr=False)
     name: str = "temperature"
     _compiled: object = field(default=None, compare=False, repr=False)
 
     def __post_init__(self):
-        if self.kind not in ("uniform", "linear", "expression"):
-            raise ValueError(f"{self.name}.kind = {self.kind!r} is not allowed: need uniform, linear or expression")
+        if self.kind not in KINDS:
+            raise ValueError(f"{self.name}.kind = {self.kind!r} is not allowed: need {', '.join(KINDS)}")
         for key in ("value", "reference"):
             v = getattr(self, key)
             if not (math.isfinite(v) and v > 0):
                 raise ValueError(f"{self.name}.{key} = {v!r} is not allowed: need a temperature > 0 K")
         if self.kind == "expression":
             object.__setattr__(self, "_compiled", _compile(self.expression, f"{self.name}.expression"))
+        if self.kind == "samples":
+            object.__setattr__(self, "_compiled", _sampled(self.samples, f"{self.name}.samples"))
 
     @property
     def steady(self) -> bool:
@@ -78,9 +83,35 @@ class TemperatureField:
             return np.full(X.shape[0], self.value)
         if self.kind == "linear":
             return self.value + X @ np.asarray(self.gradient[: X.shape[1]])
+        if self.kind == "samples":
+            return self._compiled(X)
         _, fn = self._compiled
         coords = [X[:, i] if i < X.shape[1] else np.zeros(X.shape[0]) for i in range(3)]
         return np.broadcast_to(np.asarray(fn(*coords, t), dtype=float), (X.shape[0],)).copy()
+
+
+def _sampled(samples, field_name):
+    """Piecewise-linear interpolation of point samples (points (N, 3), values (N,)) in the
+    dimensions they span; nearest sample outside their hull."""
+    from scipy.interpolate import LinearNDInterpolator, NearestNDInterpolator
+
+    if samples is None:
+        raise ValueError(f"{field_name}: kind 'samples' needs (points, values)")
+    points, values = (np.asarray(a, dtype=float) for a in samples)
+    if len(points) != len(values) or len(points) < 4:
+        raise ValueError(f"{field_name}: need at least 4 points with one value each")
+    dims = [i for i in range(points.shape[1]) if np.ptp(points[:, i]) > 0]
+    linear = LinearNDInterpolator(points[:, dims], values)
+    nearest = NearestNDInterpolator(points[:, dims], values)
+
+    def evaluate(X):
+        Xd = np.column_stack([X[:, i] if i < X.shape[1] else np.zeros(len(X)) for i in dims])
+        T = linear(Xd)
+        outside = np.isnan(T)
+        T[outside] = nearest(Xd[outside])
+        return T
+
+    return evaluate
 
 
 def _compile(text, field_name):

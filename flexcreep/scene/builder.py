@@ -10,7 +10,7 @@ from flexcreep.fem.body import BodyModel
 from flexcreep.fem.mesh import LinkGeometry, MeshSpec
 from flexcreep.materials.creep import law_from_fields
 from flexcreep.materials.elastic import IsotropicElastic
-from flexcreep.materials.thermal import TemperatureField
+from flexcreep.scene.schema import temperature_field
 from flexcreep.multibody.motion import PrescribedAngle
 from flexcreep.multibody.stiffening import revolute_z_states
 
@@ -56,9 +56,7 @@ def _body(b: dict, index: int, parameters: dict, gravity: np.ndarray) -> BodyPla
                                         parameters=parameters, field=f"bodies[{index}].joint")
     stiffening = b["geometric_stiffening"]
     temp = b["temperature"]
-    temperature = None if temp["kind"] == "none" else TemperatureField(
-        kind=temp["kind"], value=temp["value"], reference=temp["reference"], gradient=tuple(temp["gradient"]),
-        expression=temp["expression"], name=f"bodies[{index}].temperature")
+    temperature = temperature_field(temp, f"bodies[{index}].temperature")
     return BodyPlan(b["name"], geometry, mesh, model, b["modes"]["count"], motion, stiffening,
                     stiffening_states(b, motion, gravity) if stiffening else (),
                     temperature=temperature, thermal_shock=temp["thermal_shock"],

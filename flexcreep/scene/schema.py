@@ -121,8 +121,9 @@ FIELDS: tuple[Field, ...] = (
     Field(B + "tip_mass", "float", "Point mass at the tip, smeared uniformly over the tip face.", 0.0,
           check=non_negative, unit="kg", bad=(-10.0,), allowed="≥ 0"),
     Field(B + "temperature.kind", "str", "Temperature field of the body: `none` (no thermal strain), "
-          "`uniform` (`value`), `linear` (`value` + `gradient`·X) or `expression` (of x, y, z, t).",
-          "none", choices=("none", "uniform", "linear", "expression"), bad=("radial",)),
+          "`uniform` (`value`), `linear` (`value` + `gradient`·X), `expression` (of x, y, z, t) or "
+          "`file` (point data of a mesh file, linearly interpolated; steady).",
+          "none", choices=("none", "uniform", "linear", "expression", "file"), bad=("radial",)),
     Field(B + "temperature.value", "float", "Uniform temperature, or the value at X = 0 for `linear`.",
           293.15, check=positive, unit="K", bad=(-10.0,), allowed="> 0"),
     Field(B + "temperature.reference", "float", "Stress-free (assembly) temperature T_ref.", 293.15,
@@ -132,6 +133,10 @@ FIELDS: tuple[Field, ...] = (
           "3 finite components", unit="K/m", bad=([1.0, 2.0],), allowed="3 finite components"),
     Field(B + "temperature.expression", "str", "T(x, y, z, t) for `expression` (functions: sin cos exp "
           "log sqrt tanh Abs Min Max pi).", None, unit="K", bad=("300 + q*x",)),
+    Field(B + "temperature.file", "str", "For `file`: a mesh file meshio reads (.msh, .xdmf, .vtu, ...) "
+          "whose points are in the body frame [m], relative to the scene file.", None, bad=(7,)),
+    Field(B + "temperature.field", "str", "For `file`: the name of the scalar point data.", "temperature",
+          bad=(1.5,)),
     Field(B + "temperature.thermal_shock", "bool", "Add the thermal-shock strain of Eq. 15, "
           "α (T_av − T) with T_av the body's volume-average temperature.", False, bad=("yes",)),
     Field(B + "creep.law", "str", "Creep law (paper Eqs. 1–6): `none`, `norton` (ε̇ = A σⁿ), "
@@ -344,21 +349,39 @@ def _validate_body(raw, index: int, base: Path, parameters: dict) -> dict:
         raise SceneError(f"{where}.creep.activation_energy = {creep['activation_energy']} needs a "
                          f"temperature field ({where}.temperature.kind)")
     temperature = body["temperature"]
-    if temperature["kind"] == "expression" and temperature["expression"] is None:
-        raise SceneError(f"{where}.temperature: kind 'expression' needs temperature.expression")
-    from flexcreep.materials.thermal import TemperatureField
-
-    fields = {k: v for k, v in temperature.items() if k not in ("thermal_shock", "gradient")}
-    for kind in {temperature["kind"], "expression" if temperature["expression"] else "none"} - {"none"}:
-        try:  # an expression is checked whenever it is given, so a typo never waits for its kind
-            TemperatureField(**{**fields, "kind": kind}, name=f"{where}.temperature")
-        except ValueError as err:
-            raise SceneError(str(err)) from None
+    if temperature["file"] is not None:
+        temperature["file"] = str((base / temperature["file"]).resolve())
+    try:
+        temperature_field(temperature, f"{where}.temperature")
+        if temperature["expression"] and temperature["kind"] != "expression":
+            # an expression is checked whenever it is given, so a typo never waits for its kind
+            temperature_field({**temperature, "kind": "expression"}, f"{where}.temperature")
+    except ValueError as err:
+        raise SceneError(str(err)) from None
     if temperature["kind"] != "none":
         if body["material"]["alpha"] == 0:
             raise SceneError(f"{where}.temperature is given but {where}.material.alpha = 0: "
                              "set the thermal expansion coefficient")
     return body
+
+
+def temperature_field(t: dict, name: str):
+    """The TemperatureField of a validated temperature table (None for kind 'none')."""
+    from flexcreep.materials.thermal import TemperatureField
+
+    if t["kind"] == "none":
+        return None
+    common = dict(value=t["value"], reference=t["reference"], name=name)
+    if t["kind"] == "file":
+        if t["file"] is None:
+            raise ValueError(f"{name}.file: required by kind 'file'")
+        from flexcreep.io.fields import read_point_field
+
+        samples = read_point_field(t["file"], t["field"], f"{name}.file")
+        return TemperatureField(kind="samples", samples=samples, **common)
+    if t["kind"] == "expression" and t["expression"] is None:
+        raise ValueError(f"{name}: kind 'expression' needs {name}.expression")
+    return TemperatureField(kind=t["kind"], gradient=tuple(t["gradient"]), expression=t["expression"], **common)
 
 
 def _validate_tree(raw: dict, prefix: str, label: str | None = None) -> dict:
