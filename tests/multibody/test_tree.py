@@ -1,0 +1,125 @@
+"""Planar trees of modal bodies (Kane's equations by recursion), mesh-free."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+from test_floating_frame import GRAVITY, K, PHI, X, eta, masses, point_mass_body
+
+from flexcreep.multibody.integrators import GeneralizedAlpha
+from flexcreep.multibody.motion import PrescribedAngle
+from flexcreep.multibody.reduced_body import ReducedBody
+from flexcreep.multibody.system import SwingingLink
+from flexcreep.multibody.tree import Joint, PlanarTree, TreeBody
+
+G = 9.81
+
+
+def point_mass(m, L) -> ReducedBody:
+    """A rigid body: mass m at (L, 0, 0) of its frame (no modes)."""
+    return ReducedBody(name="mass", mass=m, S=np.array([m * L, 0, 0]), J=np.diag([m * L * L, 0, 0]),
+                       C=np.zeros((3, 0)), D=np.zeros((3, 3, 0)), E=np.zeros((3, 3, 0, 0)), K=np.zeros((0, 0)),
+                       omegas=np.zeros(0))
+
+
+def integrate(tree, q0, u0, dt, t_end, rho_inf=1.0, every=None):
+    ga = GeneralizedAlpha(rho_inf, dt)
+    s = ga.initial_state(tree, 0.0, q0, u0)
+    out = [s]
+    for i in range(int(round(t_end / dt))):
+        s = ga.step(tree, s)
+        if every and (i + 1) % every == 0:
+            out.append(s)
+    return s, out
+
+
+def test_one_body_on_a_prescribed_joint_is_the_swinging_link():
+    """A tree of one flexible body on a prescribed joint gives SwingingLink's residual
+    (same Kane equations, other route: 1e-10 relative)."""
+    body = point_mass_body()
+    motion = PrescribedAngle.from_scene(angle="0.7*sin(2*t) + 0.3*t**2")
+    tree = PlanarTree([TreeBody(body, Joint(prescribed=motion))], GRAVITY[:2])
+    link = SwingingLink(body, motion, GRAVITY[:2])
+    args = (0.4, eta(0.4), 0.3 * eta(0.5), -2.0 * eta(0.1))
+    R_tree, M_tree, *_ = tree.residual(*args)
+    R_link, M_link, *_ = link.residual(*args)
+    np.testing.assert_allclose(R_tree, R_link, rtol=1e-10, atol=1e-10 * np.abs(R_link).max())
+    np.testing.assert_allclose(M_tree, M_link, rtol=1e-12, atol=1e-12)
+
+
+def double_pendulum_reference(m1, m2, L1, L2, a1, a2, t):
+    """Classical point-mass double pendulum, absolute angles ϑ from the downward vertical."""
+
+    def rhs(_, y):
+        t1, t2, w1, w2 = y
+        d = t1 - t2
+        Mm = np.array([[(m1 + m2) * L1, m2 * L2 * math.cos(d)], [L1 * math.cos(d), L2]])
+        f = np.array([-m2 * L2 * w2**2 * math.sin(d) - (m1 + m2) * G * math.sin(t1),
+                      L1 * w1**2 * math.sin(d) - G * math.sin(t2)])
+        return [w1, w2, *np.linalg.solve(Mm, f)]
+
+    sol = solve_ivp(rhs, (0, t[-1]), [a1, a2, 0.0, 0.0], t_eval=t, method="DOP853", rtol=1e-11, atol=1e-12)
+    return sol.y[0], sol.y[1]
+
+
+def test_rigid_double_pendulum_matches_the_classical_equations():
+    """Two point masses on free hinges (φ1 = ϑ1 − π/2, φ2 = φ1 + θ2): both absolute angles
+    follow the classical double pendulum (scipy DOP853, rtol 1e-11) within 1e-3 rad over
+    2 s (generalized-α, ρ∞ = 1, h = 1e-3 s)."""
+    m1, m2, L1, L2, a1, a2 = 1.0, 0.7, 1.0, 0.8, 1.2, -0.6
+    tree = PlanarTree([
+        TreeBody(point_mass(m1, L1), Joint()),
+        TreeBody(point_mass(m2, L2), Joint(), parent=0, attach=np.array([L1, 0, 0]),
+                 attach_displacement=np.zeros((3, 0)), attach_rotation=np.zeros(0)),
+    ], np.array([0.0, -G]))
+    q0 = np.array([a1 - math.pi / 2, a2 - a1])
+    _, states = integrate(tree, q0, np.zeros(2), 1e-3, 2.0, every=10)
+    t = np.array([s.t for s in states])
+    ref1, ref2 = double_pendulum_reference(m1, m2, L1, L2, a1, a2, t)
+    ours1 = np.array([s.q[0] for s in states]) + math.pi / 2
+    ours2 = ours1 + np.array([s.q[1] for s in states])
+    error = max(np.abs(ours1 - ref1).max(), np.abs(ours2 - ref2).max())
+    print(f"rigid double pendulum: max angle deviation {error:.2e} rad over 2 s")
+    assert error < 1e-3
+
+
+def flexible_double_pendulum():
+    """Two synthetic flexible bodies (point masses with random modes); the child hangs at the
+    parent's point 2 and takes its modal displacement and (made-up) slope there."""
+    body = point_mass_body()
+    psi = np.array([0.3, -0.2, 0.1])
+    return PlanarTree([
+        TreeBody(body, Joint()),
+        TreeBody(body, Joint(stiffness=5.0), parent=0, attach=X[2],
+                 attach_displacement=PHI[2], attach_rotation=psi),
+    ], np.array([0.0, -G]))
+
+
+def test_free_flexible_double_pendulum_conserves_energy():
+    """Unactuated, undamped (a hinge spring is conservative), ρ∞ = 1, h = 1e-3 s: the total
+    energy of the flexible double pendulum stays constant to 1e-5 relative over 10 s."""
+    tree = flexible_double_pendulum()
+    q0 = np.concatenate([[0.9, -0.5], 0.05 * np.ones(3), -0.03 * np.ones(3)])
+    e0 = tree.energy(0.0, q0, np.zeros(tree.n))
+    _, states = integrate(tree, q0, np.zeros(tree.n), 1e-3, 10.0, every=100)
+    energies = np.array([tree.energy(s.t, s.q, s.v) for s in states])
+    scale = np.abs(energies - energies.mean()).max() + abs(e0)
+    drift = np.abs(energies - e0).max() / abs(e0)
+    print(f"flexible double pendulum: energy {e0:.6f} J, max drift {drift:.2e} over 10 s")
+    assert drift < 1e-5 and scale > 0
+
+
+def test_kane_residual_is_the_power_balance():
+    """For the conservative free tree, dE/dt along any (u, u̇) equals uᵀ R(q, u, u̇): Kane's
+    equations and the energy are the same mechanics (finite difference of E, 1e-6)."""
+    tree = flexible_double_pendulum()
+    rng = np.random.default_rng(3)
+    q, u, udot = rng.normal(size=tree.n) * 0.2, rng.normal(size=tree.n) * 0.5, rng.normal(size=tree.n)
+    R, *_ = tree.residual(0.0, q, u, udot)
+    h = 1e-6
+    dE = (tree.energy(0.0, q + h * u + 0.5 * h * h * udot, u + h * udot)
+          - tree.energy(0.0, q - h * u + 0.5 * h * h * udot, u - h * udot)) / (2 * h)
+    assert dE == pytest.approx(u @ R, rel=1e-6)
