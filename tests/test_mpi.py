@@ -87,3 +87,17 @@ def test_two_ranks_give_the_serial_paper_creep_simulation(tmp_path):
         deviation = probe_deviation(header, serial, parallel)
         print(name, deviation)
         assert max(deviation.values()) < 1e-8
+
+
+def test_two_ranks_give_the_serial_branching_tree(tmp_path):
+    """The branching three-body tree demo, first 0.1 s: every probe column (tip deflections,
+    body angles, energy) on 2 ranks equals the serial one to 1e-8 of its peak."""
+    args = [str(ROOT / "demos" / "branching_tree.toml"), "--quiet", "--set", "simulation.t_end=0.1",
+            "--set", "output.plots=false"]
+    flexcreep("run", *args, "--out", str(tmp_path / "serial"))
+    flexcreep("run", *args, "--out", str(tmp_path / "mpi"), ranks=2)
+    header, serial = read_csv(tmp_path / "serial" / "probes.csv")
+    _, parallel = read_csv(tmp_path / "mpi" / "probes.csv")
+    scale = np.maximum(np.abs(serial).max(axis=0), 1e-300)
+    assert (np.abs(serial - parallel) / scale).max() < 1e-8
+    assert {p.name for p in (tmp_path / "mpi").iterdir()} >= {"boom.xdmf", "left.xdmf", "right.xdmf"}

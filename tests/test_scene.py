@@ -171,11 +171,24 @@ def test_bodies_must_be_an_array_of_tables(bodies):
     assert "bodies" in rejected(raw)
 
 
-def test_exactly_one_body():
-    """Cross-field rule: this version runs exactly one body."""
+def test_tree_topology_rules():
+    """Cross-field rules of trees: unique names, parents named before their children, and
+    the single-link-only options (temperature, creep, stiffening, non-rest starts) rejected
+    in trees, each naming the field; a proper two-body chain validates."""
     raw = default_raw()
-    raw["bodies"].append(copy.deepcopy(raw["bodies"][0]))
-    assert "exactly 1" in rejected(raw)
+    child = copy.deepcopy(raw["bodies"][0])
+    raw["bodies"].append(child)
+    assert "used twice" in rejected(raw)
+    child["name"], child["parent"] = "forearm", "nobody"
+    assert "bodies[1].parent = 'nobody'" in rejected(raw)
+    child["parent"] = "link"
+    schema.validate(raw)
+    child["temperature"] = {"kind": "uniform", "value": 400.0}
+    child["material"]["alpha"] = 1e-5
+    assert "bodies[1].temperature.kind: not yet available in trees" in rejected(raw)
+    del child["temperature"]
+    raw["simulation"]["initial"] = "static_gravity"
+    assert "simulation.initial" in rejected(raw)
 
 
 @pytest.mark.parametrize("path,value,named", [
@@ -268,18 +281,18 @@ def test_mesh_file_relative_to_scene_file(tmp_path):
     assert schema.load(scene_file)["bodies"][0]["mesh"]["file"] == str((tmp_path / "link.msh").resolve())
 
 
-@pytest.mark.parametrize("joint", [
-    {"angle": "0.1*t", "rate": "0.1"},  # both
-    {},                                 # neither
-])
-def test_joint_one_of_angle_rate(joint):
-    """Cross-field rule: exactly one of joint.angle and joint.rate."""
+def test_joint_at_most_one_of_angle_rate():
+    """Cross-field rule: at most one of joint.angle and joint.rate; with neither the joint is
+    free (and its torque expression is checked)."""
     raw = default_raw()
-    for key in ("angle", "rate"):
-        raw["bodies"][0]["joint"].pop(key, None)
-    raw["bodies"][0]["joint"].update(joint)
+    raw["bodies"][0]["joint"].update({"angle": "0.1*t", "rate": "0.1"})
     message = rejected(raw)
-    assert "bodies[0].joint" in message and "exactly one" in message, message
+    assert "bodies[0].joint" in message and "at most one" in message, message
+    for key in ("angle", "rate"):
+        raw["bodies"][0]["joint"].pop(key)
+    assert schema.is_tree(schema.validate(raw))
+    raw["bodies"][0]["joint"]["torque"] = "3*q"
+    assert "bodies[0].joint.torque" in rejected(raw)
 
 
 def test_joint_angle_alone_is_valid():

@@ -30,6 +30,7 @@ from flexcreep.materials.thermal import TemperatureField
 from flexcreep.multibody.integrators import GeneralizedAlpha, State
 from flexcreep.multibody.motion import PrescribedAngle
 from flexcreep.multibody.system import SwingingLink
+from flexcreep.multibody.tree import Joint, PlanarTree, TreeBody
 
 
 @dataclass
@@ -39,7 +40,7 @@ class BodyPlan:
     mesh: MeshSpec
     model: BodyModel
     n_modes: int
-    motion: PrescribedAngle
+    motion: PrescribedAngle | None  # None: a free joint (see `free_joint`)
     geometric_stiffening: bool = False
     stiffening_states: tuple[str, ...] = ()  # the unit load states its scene excites
     temperature: TemperatureField | None = None
@@ -47,6 +48,10 @@ class BodyPlan:
     thermal_correction: bool = True  # add the static thermal response to the modal basis
     creep_law: CreepLaw | None = None
     creep_k: float = 1.0  # the paper's dynamic-creep coefficient
+    parent: int = -1  # index of the parent body, −1 for ground (joint at the parent's tip)
+    free_joint: Joint | None = None  # spring, damper and applied torque of a free joint
+    initial_angle: float = 0.0  # of a free joint [rad]
+    initial_rate: float = 0.0  # [rad/s]
 
 
 @dataclass
@@ -77,6 +82,7 @@ class RunPlan:
     plots: bool = True
     active_terms: dict[str, str] = field(default_factory=dict)  # term -> why it is active
     creep_phase: CreepPhasePlan | None = None
+    tree: bool = False  # several bodies or free joints: the planar-tree path
 
 
 class RunFailed(RuntimeError):
@@ -125,6 +131,8 @@ def run(plan: RunPlan, out: Path, comm: MPI.Comm = MPI.COMM_WORLD, progress: boo
     comm.barrier()
     timer = Timer()
     t_start = time.perf_counter()
+    if plan.tree:
+        return _run_tree(plan, out, comm, progress, timer, t_start)
     (bplan,) = plan.bodies
     body = build_body(bplan, comm, timer)
     material, model = bplan.model.material, body.element_model
@@ -164,10 +172,8 @@ def run(plan: RunPlan, out: Path, comm: MPI.Comm = MPI.COMM_WORLD, progress: boo
     state = integrator.initial_state(system, 0.0, q0, np.zeros(n))
     tip = reduced.probes["tip"][: body.dim]
     series = ProbeSeries(probe_columns(body.dim))
-    n_steps = int(round(plan.t_end / plan.dt))
     work = 0.0
     power_prev = None
-    error = None
 
     def record(s: State):
         nonlocal work, power_prev
@@ -191,18 +197,48 @@ def run(plan: RunPlan, out: Path, comm: MPI.Comm = MPI.COMM_WORLD, progress: boo
             fields["creep_strain"] = creep.p
         writer.write(s.t, s.q, system.frame(s.t).rotation, fields)
 
-    steps_done = 0
+    try:
+        state, steps_done, error = _time_loop(plan, integrator, system, state, record,
+                                              write if writer else None, timer, progress, comm)
+    finally:
+        if writer:
+            writer.close()
+    summary = _summary(plan, comm, timer, t_start, state, steps_done, error, series, {
+        bplan.name: {
+            "modes": n,
+            "correction_modes": reduced.n_corrections,
+            "frequencies_hz": reduced.frequencies_hz.tolist(),
+            "mass_kg": reduced.mass,
+            "mesh": str(msh_path(bplan.geometry, bplan.mesh)),
+            "dofs": body.V.dofmap.index_map.size_global * body.V.dofmap.index_map_bs,
+        }
+    })
+    if creep is not None:
+        summary["creep_phase"] = {
+            "duration_s": plan.creep_phase.duration, "pose_rad": plan.creep_phase.pose,
+            "steps": creep.steps, "rejected_steps": creep.rejected,
+            "final": dict(zip(creep.history.columns, creep.history.data[-1, 1:].tolist())),
+            "law": type(bplan.creep_law).__name__, "k": bplan.creep_k,
+        }
+    return _finish(out, plan, summary, series, comm, f"{plan.name}: {n} modes, dt = {plan.dt:g} s")
+
+
+def _time_loop(plan, integrator, system, state, record, write, timer, progress, comm):
+    """Integrate to t_end, recording every step and writing every output.every steps; a
+    failure stops the loop and is returned (the last good state is kept)."""
+    n_steps = int(round(plan.t_end / plan.dt))
+    steps_done, error = 0, None
+    report_every = max(1, n_steps // 10)
     try:
         record(state)
-        if writer:
+        if write:
             write(state)
-        report_every = max(1, n_steps // 10)
         with timer.phase("time stepping"):
             for i in range(1, n_steps + 1):
                 state = integrator.step(system, state)
                 steps_done = i
                 record(state)
-                if writer and i % plan.output_every == 0:
+                if write and i % plan.output_every == 0:
                     with timer.phase("output"):
                         write(state)
                 if progress and comm.rank == 0 and i % report_every == 0:
@@ -210,11 +246,12 @@ def run(plan: RunPlan, out: Path, comm: MPI.Comm = MPI.COMM_WORLD, progress: boo
                           file=sys.stderr, flush=True)
     except (RuntimeError, ArithmeticError, np.linalg.LinAlgError) as err:
         error = f"{type(err).__name__}: {err}"
-    finally:
-        if writer:
-            writer.close()
+    return state, steps_done, error
+
+
+def _summary(plan, comm, timer, t_start, state, steps_done, error, series, bodies) -> dict:
     loop_seconds = timer.seconds.get("time stepping", 0.0) - timer.seconds.get("output", 0.0)
-    summary = {
+    return {
         "scene": plan.name,
         "status": "ok" if error is None else "failed",
         "error": error,
@@ -229,35 +266,83 @@ def run(plan: RunPlan, out: Path, comm: MPI.Comm = MPI.COMM_WORLD, progress: boo
         "wall_seconds": {**timer.seconds, "total": time.perf_counter() - t_start},
         "microseconds_per_step": 1e6 * loop_seconds / max(steps_done, 1),
         "peak_memory_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
-        "bodies": {
-            bplan.name: {
-                "modes": n,
-                "correction_modes": reduced.n_corrections,
-                "frequencies_hz": reduced.frequencies_hz.tolist(),
-                "mass_kg": reduced.mass,
-                "mesh": str(msh_path(bplan.geometry, bplan.mesh)),
-                "dofs": body.V.dofmap.index_map.size_global * body.V.dofmap.index_map_bs,
-            }
-        },
+        "bodies": bodies,
         "probes": series.extremes(),
     }
-    if creep is not None:
-        summary["creep_phase"] = {
-            "duration_s": plan.creep_phase.duration, "pose_rad": plan.creep_phase.pose,
-            "steps": creep.steps, "rejected_steps": creep.rejected,
-            "final": dict(zip(creep.history.columns, creep.history.data[-1, 1:].tolist())),
-            "law": type(bplan.creep_law).__name__, "k": bplan.creep_k,
-        }
+
+
+def _finish(out, plan, summary, series, comm, title) -> dict:
+    """Write probes.csv, summary.json and the plot (rank 0); raise RunFailed after a failure."""
     if comm.rank == 0:
         series.write_csv(out / "probes.csv")
         (out / "summary.json").write_text(json.dumps(summary, indent=2))
         if plan.plots:
             from flexcreep.io.plots import plot_probes
 
-            plot_probes(series, out / "probes.png", f"{plan.name}: {n} modes, dt = {plan.dt:g} s")
-    if error is not None:
-        raise RunFailed(f"{plan.name}: {error}; outputs up to t = {state.t:g} s are in {out}")
+            plot_probes(series, out / "probes.png", title)
+    if summary["error"] is not None:
+        raise RunFailed(f"{plan.name}: {summary['error']}; outputs up to t = {summary['t_final']:g} s are in {out}")
     return summary
+
+
+def _run_tree(plan: RunPlan, out: Path, comm: MPI.Comm, progress: bool, timer: Timer, t_start: float) -> dict:
+    """Several bodies or free joints: Kane's equations of the planar tree (multibody.tree)."""
+    fe, reduced, tree_bodies = [], [], []
+    for bplan in plan.bodies:
+        body = build_body(bplan, comm, timer)
+        with timer.phase("assembly"):
+            red = body.reduce(bplan.n_modes)
+        fe.append(body)
+        reduced.append(red)
+        joint = Joint(prescribed=bplan.motion) if bplan.motion is not None else bplan.free_joint
+        if bplan.parent < 0:
+            tree_bodies.append(TreeBody(red, joint))
+        else:
+            parent, geometry = reduced[bplan.parent], plan.bodies[bplan.parent].geometry
+            tree_bodies.append(TreeBody(red, joint, parent=bplan.parent, attach=np.array([geometry.length, 0, 0]),
+                                        attach_displacement=parent.probes["tip"],
+                                        attach_rotation=parent.probes["tip_rotation"][2]))
+    tree = PlanarTree(tree_bodies, plan.gravity)
+    q0, u0 = np.zeros(tree.n), np.zeros(tree.n)
+    for j, i in tree.joint_index.items():
+        q0[i], u0[i] = plan.bodies[j].initial_angle, plan.bodies[j].initial_rate
+    integrator = GeneralizedAlpha(plan.rho_inf, plan.dt, rtol=plan.newton_rtol)
+    state = integrator.initial_state(tree, 0.0, q0, u0)
+    names = [b.name for b in plan.bodies]
+    columns = [f"{n}_{c}" for n in names for c in ("tip_ux", "tip_uy", "angle")] + ["energy_total"]
+    series = ProbeSeries(columns)
+
+    def record(s: State):
+        kin = tree.kinematics(s.t, s.q, s.v)
+        values = []
+        for j, red in enumerate(reduced):
+            tip = red.probes["tip"][:2] @ s.q[tree.modal_index[j]]
+            values += [tip[0], tip[1], kin[j]["phi"]]
+        series.record(s.t, values + [tree.energy(s.t, s.q, s.v)])
+
+    writers = []
+    if plan.xdmf:
+        writers = [BodyXDMF(body, out / f"{b.name}.xdmf") for body, b in zip(fe, plan.bodies)]
+
+    def write(s: State):
+        kin = tree.kinematics(s.t, s.q, s.v)
+        for j, writer in enumerate(writers):
+            writer.write(s.t, s.q[tree.modal_index[j]], kin[j]["A"], origin=kin[j]["R"])
+
+    try:
+        state, steps_done, error = _time_loop(plan, integrator, tree, state, record, write if writers else None,
+                                              timer, progress, comm)
+    finally:
+        for writer in writers:
+            writer.close()
+    summary = _summary(plan, comm, timer, t_start, state, steps_done, error, series, {
+        b.name: {"modes": red.n_modes, "frequencies_hz": red.frequencies_hz.tolist(), "mass_kg": red.mass,
+                 "parent": "ground" if b.parent < 0 else names[b.parent],
+                 "joint": "prescribed" if b.motion is not None else "free",
+                 "dofs": body.V.dofmap.index_map.size_global * body.V.dofmap.index_map_bs}
+        for b, red, body in zip(plan.bodies, reduced, fe)
+    })
+    return _finish(out, plan, summary, series, comm, f"{plan.name}: tree of {len(names)} bodies, dt = {plan.dt:g} s")
 
 
 def frequencies(plan: RunPlan, comm: MPI.Comm = MPI.COMM_WORLD, spins=()) -> dict[str, dict]:

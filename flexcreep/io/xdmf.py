@@ -45,14 +45,16 @@ class BodyXDMF:
         else:
             self._cell = {}
 
-    def write(self, t: float, eta: np.ndarray, rotation: np.ndarray, point_fields=None) -> None:
-        """Fields at time t; ``point_fields`` maps each cell-field name to (N,) point values."""
+    def write(self, t: float, eta: np.ndarray, rotation: np.ndarray, point_fields=None, origin=None) -> None:
+        """Fields at time t for a body frame at ``origin`` (default: the inertial origin)
+        rotated by ``rotation``; ``point_fields`` maps each cell-field name to (N,) values."""
         d = self.body.dim
         self.body.displacement(eta, self._u)
         self._u1.interpolate(self._u)
         u = self._u1.x.array.reshape(-1, d)
         w = self._X + u
-        self._r1.x.array[:] = (w @ rotation[:d, :d].T - self._X).ravel()
+        shift = np.zeros(d) if origin is None else np.asarray(origin)[:d]
+        self._r1.x.array[:] = (w @ rotation[:d, :d].T + shift - self._X).ravel()
         self._file.write_function(self._u1, t)
         self._file.write_function(self._r1, t)
         for name, function in self._cell.items():

@@ -10,14 +10,17 @@ from flexcreep.fem.body import BodyModel
 from flexcreep.fem.mesh import LinkGeometry, MeshSpec
 from flexcreep.materials.creep import law_from_fields
 from flexcreep.materials.elastic import IsotropicElastic
-from flexcreep.scene.schema import temperature_field
+from flexcreep.multibody.motion import parse_time_expression
+from flexcreep.multibody.tree import Joint
+from flexcreep.scene.schema import is_tree, temperature_field
 from flexcreep.multibody.motion import PrescribedAngle
 from flexcreep.multibody.stiffening import revolute_z_states
 
 
 def build(scene: dict) -> RunPlan:
     gravity = np.array(scene["gravity"])
-    bodies = [_body(b, i, scene["parameters"], gravity) for i, b in enumerate(scene["bodies"])]
+    names = [b["name"] for b in scene["bodies"]]
+    bodies = [_body(b, i, scene["parameters"], gravity, names) for i, b in enumerate(scene["bodies"])]
     sim, out = scene["simulation"], scene["output"]
     return RunPlan(
         name=scene["name"],
@@ -33,6 +36,7 @@ def build(scene: dict) -> RunPlan:
         plots=out["plots"],
         active_terms=active_terms(bodies, gravity),
         creep_phase=_creep_phase(scene["creep_phase"], bodies[0].motion),
+        tree=is_tree(scene),
     )
 
 
@@ -43,7 +47,7 @@ def _creep_phase(c: dict, motion: PrescribedAngle) -> CreepPhasePlan | None:
     return CreepPhasePlan(c["duration"], pose, c["max_increment"], c["first_step"], c["max_steps"])
 
 
-def _body(b: dict, index: int, parameters: dict, gravity: np.ndarray) -> BodyPlan:
+def _body(b: dict, index: int, parameters: dict, gravity: np.ndarray, names: list[str]) -> BodyPlan:
     g, m, mat, joint = b["geometry"], b["mesh"], b["material"], b["joint"]
     geometry = LinkGeometry(g["kind"], g["length"], g["height"], g["thickness"])
     material = IsotropicElastic(E=mat["E"], nu=mat["nu"], density=mat["density"], alpha=mat["alpha"],
@@ -52,8 +56,10 @@ def _body(b: dict, index: int, parameters: dict, gravity: np.ndarray) -> BodyPla
     mesh = MeshSpec(divisions=divisions, size=m["size"], diagonal=m["diagonal"], file=m["file"])
     model = BodyModel(geometry, material, degree=m["order"], stress_state=mat["stress_state"],
                       tip_mass=b["tip_mass"])
-    motion = PrescribedAngle.from_scene(angle=joint["angle"], rate=joint["rate"], angle0=joint["angle0"],
-                                        parameters=parameters, field=f"bodies[{index}].joint")
+    free = joint["angle"] is None and joint["rate"] is None
+    motion = None if free else PrescribedAngle.from_scene(
+        angle=joint["angle"], rate=joint["rate"], angle0=joint["angle0"], parameters=parameters,
+        field=f"bodies[{index}].joint")
     stiffening = b["geometric_stiffening"]
     temp = b["temperature"]
     temperature = temperature_field(temp, f"bodies[{index}].temperature")
@@ -64,7 +70,18 @@ def _body(b: dict, index: int, parameters: dict, gravity: np.ndarray) -> BodyPla
                     creep_law=None if b["creep"]["law"] == "none" else law_from_fields(
                         b["creep"]["law"], b["creep"], E=mat["E"], parameters=parameters,
                         activation_energy=b["creep"]["activation_energy"], name=f"bodies[{index}].creep"),
-                    creep_k=b["creep"]["k"])
+                    creep_k=b["creep"]["k"],
+                    parent=-1 if b["parent"] == "ground" else names.index(b["parent"]),
+                    free_joint=_free_joint(joint, parameters, index) if free else None,
+                    initial_angle=joint["angle0"], initial_rate=joint["rate0"])
+
+
+def _free_joint(joint: dict, parameters: dict, index: int) -> Joint:
+    applied = None
+    if joint["torque"] is not None:
+        expr = parse_time_expression(joint["torque"], parameters, f"bodies[{index}].joint.torque")
+        applied = sympy.lambdify(sympy.Symbol("t", real=True), expr, modules="math")
+    return Joint(stiffness=joint["stiffness"], damping=joint["damping"], rest=joint["rest"], applied=applied)
 
 
 def stiffening_states(b: dict, motion: PrescribedAngle, gravity: np.ndarray) -> tuple[str, ...]:
@@ -83,14 +100,19 @@ def active_terms(bodies: list[BodyPlan], gravity: np.ndarray) -> dict[str, str]:
     terms = {"elastic stiffness K": "flexible bodies"}
     t = sympy.Symbol("t", real=True)
     for b in bodies:
-        theta = b.motion.angle_expr
-        rate, accel = sympy.diff(theta, t), sympy.diff(theta, t, 2)
+        if b.motion is None:
+            rate = accel = sympy.Symbol("θ̇")  # a free joint moves as the dynamics says
+            terms["free joints (Kane's equations of the tree)"] = f"{b.name!r} and any others"
+        else:
+            rate, accel = sympy.diff(b.motion.angle_expr, t), sympy.diff(b.motion.angle_expr, t, 2)
         if rate != 0:
             terms["rigid-flexible coupling"] = f"joint of {b.name!r} moves: θ̇ = {rate}"
             terms["centrifugal (ω̃ω̃ softening and load)"] = f"θ̇ ≠ 0 on {b.name!r}"
             terms["Coriolis (2 ω̃ Φ η̇)"] = f"θ̇ ≠ 0 on {b.name!r}"
         if accel != 0:
             terms["Euler (α̃ w)"] = f"θ̈ = {accel} on {b.name!r}"
+        if b.parent >= 0:
+            terms["parent deflection and slope at attachments (Eq. 66)"] = f"{b.name!r} and any others"
         if b.model.tip_mass > 0:
             terms["tip mass"] = f"{b.model.tip_mass} kg on {b.name!r}"
         if b.temperature is not None:

@@ -181,15 +181,29 @@ FIELDS: tuple[Field, ...] = (
     Field(B + "modes.thermal_correction", "bool", "With a temperature field, add its static "
           "thermal deformation to the basis (vibration modes alone miss e.g. the lateral expansion).",
           True, bad=(0,)),
-    Field(B + "joint.type", "str", "Joint to ground: `revolute` about the inertial z axis.",
+    Field(B + "parent", "str", "The body this one hangs from: `ground`, or the name of an earlier "
+          "body, at whose tip (tip-face centre, moving with its deflection and slope) the joint sits.",
+          "ground", bad=("nobody",)),
+    Field(B + "joint.type", "str", "Joint to the parent: `revolute` about z (planar motion).",
           "revolute", choices=("revolute",), bad=("prismatic",)),
     Field(B + "joint.angle", "str", "Prescribed joint angle θ(t) as an expression of t "
-          "(and [parameters]); θ̇, θ̈ are derived symbolically. One of angle/rate.", None,
-          unit="rad", bad=("t +", "foo*t"), allowed="expression of t"),
+          "(and [parameters]); θ̇, θ̈ are derived symbolically. At most one of angle/rate; with "
+          "neither the joint is free.", None, unit="rad", bad=("t +", "foo*t"), allowed="expression of t"),
     Field(B + "joint.rate", "str", "Prescribed joint rate θ̇(t) as an expression; θ is its "
           "integral from `angle0`.", None, unit="rad/s", bad=("cos(",), allowed="expression of t"),
-    Field(B + "joint.angle0", "float", "θ(0) when `rate` is given.", 0.0, unit="rad",
+    Field(B + "joint.angle0", "float", "θ(0) when `rate` is given, and the initial angle of a free "
+          "joint.", 0.0, unit="rad",
           check=lambda v: None if math.isfinite(v) else "a finite value", bad=(math.inf,), allowed="finite"),
+    Field(B + "joint.rate0", "float", "Initial rate of a free joint.", 0.0, unit="rad/s",
+          check=lambda v: None if math.isfinite(v) else "a finite value", bad=(math.nan,), allowed="finite"),
+    Field(B + "joint.stiffness", "float", "Free joint: torsion spring k, τ = −k (θ − rest).", 0.0,
+          check=non_negative, unit="N m/rad", bad=(-1.0,), allowed="≥ 0"),
+    Field(B + "joint.damping", "float", "Free joint: viscous damper c, τ = −c θ̇.", 0.0, check=non_negative,
+          unit="N m s/rad", bad=(-1.0,), allowed="≥ 0"),
+    Field(B + "joint.rest", "float", "Free joint: the spring's rest angle.", 0.0, unit="rad",
+          check=lambda v: None if math.isfinite(v) else "a finite value", bad=(math.inf,), allowed="finite"),
+    Field(B + "joint.torque", "str", "Free joint: applied torque τ(t) as an expression of t.", None,
+          unit="N m", bad=("sin(",), allowed="expression of t"),
     Field("creep_phase.duration", "float", "Length of a quasi-static creep phase before the dynamic "
           "phase (0: none): the link is held at `pose` under gravity and temperature while it creeps "
           "(full nodal finite elements); its creep strain then loads the dynamic phase.", 0.0,
@@ -284,8 +298,6 @@ def validate(raw: dict, base: Path = Path(".")) -> dict:
     bodies = raw.pop("bodies", None)
     if not isinstance(bodies, list) or not bodies:
         raise SceneError("bodies: need a non-empty array of tables ([[bodies]])")
-    if len(bodies) != 1:
-        raise SceneError(f"bodies: {len(bodies)} bodies given; this version runs exactly 1")
     scene = _validate_tree(raw, prefix="")
     scene["bodies"] = [_validate_body(b, i, base, scene["parameters"]) for i, b in enumerate(bodies)]
     sim = scene["simulation"]
@@ -300,8 +312,11 @@ def validate(raw: dict, base: Path = Path(".")) -> dict:
                          "acts in the quasi-static creep phase; give its duration")
     from flexcreep.multibody.motion import PrescribedAngle
 
+    _validate_topology(scene)
     for i, body in enumerate(scene["bodies"]):
         joint = body["joint"]
+        if joint["angle"] is None and joint["rate"] is None:
+            continue  # a free joint
         try:
             PrescribedAngle.from_scene(angle=joint["angle"], rate=joint["rate"], angle0=joint["angle0"],
                                        parameters=scene["parameters"], field=f"bodies[{i}].joint")
@@ -334,8 +349,15 @@ def _validate_body(raw, index: int, base: Path, parameters: dict) -> dict:
         if not Path(mesh["file"]).exists():
             raise SceneError(f"{where}.mesh.file = {mesh['file']!r} does not exist")
     joint = body["joint"]
-    if (joint["angle"] is None) == (joint["rate"] is None):
-        raise SceneError(f"{where}.joint: give exactly one of 'angle' or 'rate'")
+    if joint["angle"] is not None and joint["rate"] is not None:
+        raise SceneError(f"{where}.joint: give at most one of 'angle' or 'rate' (neither: a free joint)")
+    if joint["torque"] is not None:
+        from flexcreep.multibody.motion import parse_time_expression
+
+        try:
+            parse_time_expression(joint["torque"], parameters, f"{where}.joint.torque")
+        except ValueError as err:
+            raise SceneError(str(err)) from None
     creep = body["creep"]
     from flexcreep.materials.creep import law_from_fields
 
@@ -363,6 +385,36 @@ def _validate_body(raw, index: int, base: Path, parameters: dict) -> dict:
             raise SceneError(f"{where}.temperature is given but {where}.material.alpha = 0: "
                              "set the thermal expansion coefficient")
     return body
+
+
+def is_tree(scene: dict) -> bool:
+    """More than one body, or a free joint: the planar-tree path (rather than the single
+    driven link with its creep, thermal and stiffening options)."""
+    bodies = scene["bodies"]
+    return len(bodies) > 1 or (bodies[0]["joint"]["angle"] is None and bodies[0]["joint"]["rate"] is None)
+
+
+def _validate_topology(scene: dict) -> None:
+    names = []
+    for i, body in enumerate(scene["bodies"]):
+        if body["name"] in names:
+            raise SceneError(f"bodies[{i}].name = {body['name']!r} is used twice; names must be unique")
+        if body["parent"] != "ground" and body["parent"] not in names:
+            raise SceneError(f"bodies[{i}].parent = {body['parent']!r} is not allowed: need 'ground' or the name "
+                             f"of an earlier body ({', '.join(names) or 'none yet'})")
+        names.append(body["name"])
+    if not is_tree(scene):
+        return
+    for i, body in enumerate(scene["bodies"]):
+        for key, unused in (("geometric_stiffening", body["geometric_stiffening"]),
+                            ("temperature.kind", body["temperature"]["kind"] != "none"),
+                            ("creep.law", body["creep"]["law"] != "none")):
+            if unused:
+                raise SceneError(f"bodies[{i}].{key}: not yet available in trees (several bodies or free "
+                                 "joints); this version offers it for a single driven link")
+    if scene["simulation"]["initial"] != "rest":
+        raise SceneError(f"simulation.initial = {scene['simulation']['initial']!r}: trees start at rest "
+                         "(zero deformation) in this version")
 
 
 def temperature_field(t: dict, name: str):
