@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -17,6 +18,7 @@ from flexcreep.multibody.system import SwingingLink
 from flexcreep.scene import schema
 from flexcreep.scene.builder import build
 
+ROOT = Path(__file__).parents[1]
 FAST = ["bodies.0.mesh.divisions=[10, 2]", "output.xdmf=false", "output.plots=false"]
 
 
@@ -224,3 +226,16 @@ def test_temperature_from_a_file_equals_the_same_analytic_field(tmp_path, suffix
     _, _, analytic = run_scene(tmp_path / "linear", *common, "bodies.0.temperature.kind=\"linear\"",
                                "bodies.0.temperature.value=400.0", "bodies.0.temperature.gradient=[30.0, -2000.0, 0.0]")
     assert from_file["tip_uy"][-1] == pytest.approx(analytic["tip_uy"][-1], rel=1e-9)
+
+
+def test_creep_phase_step_budget_is_exact(tmp_path):
+    """creep_phase.max_steps: the paper's 1.5e6 s take 21 steps, so a budget of 21 runs and a
+    budget of 20 stops with RunFailed naming the field, keeping creep.csv."""
+    common = ["output.xdmf=false", "output.plots=false", "simulation.t_end=0.001"]
+    scene = ROOT / "demos" / "paper_sim1.toml"
+    run(build(schema.load(scene, [*common, "creep_phase.max_steps=21"])), tmp_path / "a", MPI.COMM_SELF,
+        progress=False)
+    with pytest.raises(RunFailed, match="creep_phase.max_steps = 20"):
+        run(build(schema.load(scene, [*common, "creep_phase.max_steps=20"])), tmp_path / "b", MPI.COMM_SELF,
+            progress=False)
+    assert (tmp_path / "b" / "creep.csv").exists()

@@ -108,7 +108,7 @@ def creep_phase(body, bridge, eigen, plan, phase, external, bcs=None, progress: 
             t += dt
             steps += 1
             record(t, dt)
-            if steps >= phase.max_steps:
+            if steps >= phase.max_steps and t < phase.duration * (1 - 1e-12):
                 raise CreepPhaseFailed(f"{plan.name}: creep_phase.max_steps = {phase.max_steps} reached at "
                                        f"t = {t:.6g} s of {phase.duration:g} s")
             dt *= min(2.0, 0.8 * phase.max_increment / max(increment, 1e-300))
