@@ -25,6 +25,8 @@ test:
 
 bench: setup
 	$(VPY) benchmarks/core.py $(ARGS)
+	$(VPY) benchmarks/spin_up.py $(ARGS)
+	$(VPY) benchmarks/creep.py $(ARGS)
 
 docs: setup
 	$(VPY) -m flexcreep.scene.docs > docs/scenes.md.tmp

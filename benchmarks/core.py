@@ -414,13 +414,39 @@ def machine() -> dict:
             "loadavg_start": list(os.getloadavg())}
 
 
-def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def bench_args(description: str, argv, quick_help: str):
+    """The --out/--quick command line every benchmark takes; returns (args, out folder)."""
+    p = argparse.ArgumentParser(description=description)
     p.add_argument("--out", default="bench-out", help="output folder (default: bench-out)")
-    p.add_argument("--quick", action="store_true", help="small sweeps, short runs (a smoke run)")
+    p.add_argument("--quick", action="store_true", help=quick_help)
     args = p.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    return args, out
+
+
+def banner(name: str, quick: bool) -> tuple[dict, float]:
+    """Print the machine line of a benchmark; returns (machine info, start time)."""
+    info = machine()
+    print(f"flexcreep {name} benchmark ({'quick' if quick else 'full'}, {info['git']}): {info['platform']}, "
+          f"{info['cpus']} CPUs, Python {info['python']}, dolfinx {info['dolfinx']}, PETSc {info['petsc']}, "
+          f"load average {info['loadavg_start'][0]:.2f}\n", flush=True)
+    return info, time.perf_counter()
+
+
+def finish(out: Path, json_name: str, files: list[str], payload: dict, info: dict, t_start: float) -> int:
+    """Write the benchmark's JSON (machine, time, payload, files) and print what was written."""
+    info["loadavg_end"] = list(os.getloadavg())
+    elapsed = time.perf_counter() - t_start
+    files = [str(out / json_name), *files]
+    (out / json_name).write_text(json.dumps({"machine": info, "benchmark_seconds": elapsed, **payload,
+                                             "files": files}, indent=2))
+    print(f"wrote {', '.join(files)} in {elapsed:.1f} s (load average {info['loadavg_end'][0]:.2f} at the end)")
+    return 0
+
+
+def main(argv=None) -> int:
+    args, out = bench_args(__doc__.splitlines()[0], argv, "small sweeps, short runs (a smoke run)")
     if args.quick:
         cfg = {"e2e_repeats": 1, "step_modes": (2, 6, 10), "step_meshes": [(2, (20, 2)), (2, (40, 4))],
                "steps": 500, "step_repeats": 1, "wp_repeats": 1, "t_end": ["simulation.t_end=0.05"],
@@ -434,12 +460,7 @@ def main(argv=None) -> int:
                           (2, (10, 1), ""), (2, (20, 2), "default"), (2, (40, 4), "")],
                "mesh_ref": (2, (80, 8)), "modes": (1, 2, 4, 6, 10), "modes_ref": 16,
                "dts": (4e-4, 2e-4, 1e-4, 5e-5), "dt_ref": 1.25e-5}
-    t_start = time.perf_counter()
-    info = machine()
-    print(f"flexcreep core benchmark ({'quick' if args.quick else 'full'}, {info['git']}): {info['platform']}, "
-          f"{info['cpus']} CPUs, Python {info['python']}, dolfinx {info['dolfinx']}, PETSc {info['petsc']}, "
-          f"load average {info['loadavg_start'][0]:.2f}\n", flush=True)
-
+    info, t_start = banner("core", args.quick)
     e2e, t1 = end_to_end(out, cfg["e2e_repeats"])
     steps, t2 = per_step(cfg["step_modes"], cfg["step_meshes"], cfg["steps"], cfg["step_repeats"])
     wp, t3, curves = work_precision(cfg, cfg["wp_repeats"])
@@ -449,18 +470,12 @@ def main(argv=None) -> int:
     default = next(k for k in curves if k.endswith("(default)"))
     plot_tip(curves, [paper, default], out / "tip_deflection.png")
 
-    info["loadavg_end"] = list(os.getloadavg())
-    elapsed = time.perf_counter() - t_start
-    result = {"mode": "quick" if args.quick else "full", "machine": info, "benchmark_seconds": elapsed,
-              "end_to_end": e2e, "per_step": steps, "work_precision": wp,
-              "tables": t1 + t2 + t3,
-              "files": [str(out / n) for n in ("core.json", "work_precision.png", "tip_deflection.png")]}
-    (out / "core.json").write_text(json.dumps(result, indent=2))
     print(f"targets: default scene total < {TARGET_TOTAL_S:g} s: {verdict(e2e['meets_target'])}; "
           f"time loop < {TARGET_STEP_US:g} µs/step up to 10 modes: {verdict(steps['meets_target'])}")
-    print(f"wrote {', '.join(result['files'])} in {elapsed:.1f} s "
-          f"(load average {info['loadavg_end'][0]:.2f} at the end)")
-    return 0
+    payload = {"mode": "quick" if args.quick else "full", "end_to_end": e2e, "per_step": steps,
+               "work_precision": wp, "tables": t1 + t2 + t3}
+    return finish(out, "core.json", [str(out / "work_precision.png"), str(out / "tip_deflection.png")],
+                  payload, info, t_start)
 
 
 if __name__ == "__main__":

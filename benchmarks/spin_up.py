@@ -23,9 +23,6 @@ Ts = 15 s, geometric stiffening on), run for ωs = 4 and 10 rad/s over 0-20 s:
 
 from __future__ import annotations
 
-import argparse
-import json
-import os
 import sys
 import tempfile
 import time
@@ -39,7 +36,7 @@ for _p in (ROOT, ROOT / "tests"):  # run from a checkout; the beam reference liv
 import numpy as np  # noqa: E402
 from scipy.optimize import brentq  # noqa: E402
 
-from benchmarks.core import COMM, NO_FILES, machine, mesh_label, plt, table  # noqa: E402
+from benchmarks.core import COMM, NO_FILES, banner, bench_args, finish, mesh_label, plt, table  # noqa: E402
 from flexcreep.coupling.run import run  # noqa: E402
 from flexcreep.io.probes import read_csv  # noqa: E402
 from flexcreep.scene.builder import build  # noqa: E402
@@ -352,29 +349,15 @@ def plot_tip(curves: dict, ws_list, path: Path) -> None:
 
 # -- main ----------------------------------------------------------------------------------
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--out", default="bench-out", help="output folder (default: bench-out)")
-    p.add_argument("--quick", action="store_true", help="fewer cases, coarser reference (a smoke run, < 1 min)")
-    args = p.parse_args(argv)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    args, out = bench_args(__doc__.splitlines()[0], argv, "fewer cases, coarser reference (a smoke run, < 1 min)")
     cfg = QUICK if args.quick else FULL
-    t_start = time.perf_counter()
-    info = machine()
-    print(f"flexcreep spin-up benchmark ({'quick' if args.quick else 'full'}, {info['git']}): {info['platform']}, "
-          f"{info['cpus']} CPUs, Python {info['python']}, dolfinx {info['dolfinx']}, PETSc {info['petsc']}, "
-          f"load average {info['loadavg_start'][0]:.2f}\n", flush=True)
+    info, t_start = banner("spin-up", args.quick)
     result, texts, curves = benchmark(cfg)
     plot_work_precision(result, out / "spin_up_work_precision.png")
     plot_tip(curves, cfg["ws"], out / "spin_up_tip.png")
-    info["loadavg_end"] = list(os.getloadavg())
-    elapsed = time.perf_counter() - t_start
-    files = [str(out / n) for n in ("spin_up.json", "spin_up_work_precision.png", "spin_up_tip.png")]
-    (out / "spin_up.json").write_text(json.dumps(
-        {"mode": "quick" if args.quick else "full", "machine": info, "benchmark_seconds": elapsed,
-         "config": cfg, **result, "tables": texts, "files": files}, indent=2))
-    print(f"wrote {', '.join(files)} in {elapsed:.1f} s (load average {info['loadavg_end'][0]:.2f} at the end)")
-    return 0
+    payload = {"mode": "quick" if args.quick else "full", "config": cfg, **result, "tables": texts}
+    return finish(out, "spin_up.json", [str(out / "spin_up_work_precision.png"), str(out / "spin_up_tip.png")],
+                  payload, info, t_start)
 
 
 if __name__ == "__main__":
