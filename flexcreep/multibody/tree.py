@@ -198,6 +198,21 @@ class PlanarTree:
             total += 0.5 * joint.stiffness * (q[i] - joint.rest) ** 2
         return float(total)
 
+    def angular_momentum(self, t, q, u) -> float:
+        """z component of Σ ∫ r × v dm about the inertial origin [kg m²/s]."""
+        total = 0.0
+        for j, (k, terms) in enumerate(zip(self.kinematics(t, q, u), self.terms)):
+            idx = self.modal_index[j]
+            eta, deta = q[idx], u[idx]
+            A, b = k["A"], terms.body
+            first, Wd, Jw = terms.deformed_moments(eta)
+            w_rate = k["dphi"] * (_ZT @ first) + b.C @ deta  # ∫ (ω × w + Φη̇) dm, body frame
+            spin = k["dphi"] * (Jw[0, 0] + Jw[1, 1]) + (Wd[0, 1] - Wd[1, 0]) @ deta  # ẑ·∫ w × (…) dm
+            R, vR = k["R"], k["vR"]
+            total += (b.mass * np.cross(R, vR)[2] + np.cross(R, A @ w_rate)[2]
+                      + np.cross(A @ first, vR)[2] + spin)
+        return float(total)
+
     def angle_rates(self, t, q, u) -> np.ndarray:
         """φ̇ of every body."""
         return np.array([k["dphi"] for k in self.kinematics(t, q, u)])

@@ -123,3 +123,21 @@ def test_kane_residual_is_the_power_balance():
     dE = (tree.energy(0.0, q + h * u + 0.5 * h * h * udot, u + h * udot)
           - tree.energy(0.0, q - h * u + 0.5 * h * h * udot, u - h * udot)) / (2 * h)
     assert dE == pytest.approx(u @ R, rel=1e-6)
+
+
+def test_free_spinning_flexible_body_conserves_angular_momentum():
+    """A flexible body on a torque-free hinge, no gravity, spun at 3 rad/s from a deflected
+    shape: its angular momentum about the hinge axis stays constant to 1e-6 relative over
+    5 s (ρ∞ = 1, h = 1e-3 s) while the elastic energy exchanges with the rotation."""
+    tree = PlanarTree([TreeBody(point_mass_body(), Joint())], np.zeros(2))
+    q0 = np.concatenate([[0.0], [0.08, -0.05, 0.03]])
+    u0 = np.concatenate([[3.0], np.zeros(3)])
+    H0 = tree.angular_momentum(0.0, q0, u0)
+    _, states = integrate(tree, q0, u0, 1e-3, 5.0, every=50)
+    H = np.array([tree.angular_momentum(s.t, s.q, s.v) for s in states])
+    rates = np.array([s.v[0] for s in states])
+    drift = np.abs(H - H0).max() / abs(H0)
+    print(f"free spinning body: H = {H0:.6f} kg m²/s, drift {drift:.2e}; hinge rate varies "
+          f"{rates.min():.3f}..{rates.max():.3f} rad/s")
+    assert drift < 1e-6
+    assert rates.max() - rates.min() > 1e-3  # the deformation really exchanges momentum
