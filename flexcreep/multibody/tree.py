@@ -89,6 +89,7 @@ class PlanarTree:
             self.modal_index[j] = np.arange(k, k + b.body.n_modes)
             k += b.body.n_modes
         self.n = k
+        self._unit = np.eye(k)
 
     # -- kinematics -----------------------------------------------------------------------
     def kinematics(self, t, q, u):
@@ -98,7 +99,7 @@ class PlanarTree:
         for j, b in enumerate(self.bodies):
             if b.joint.free:
                 i = self.joint_index[j]
-                theta, rate, accel, Jtheta = q[i], u[i], 0.0, np.eye(self.n)[i]
+                theta, rate, accel, Jtheta = q[i], u[i], 0.0, self._unit[i]
             else:
                 m = b.joint.prescribed
                 theta, rate, accel, Jtheta = m.angle(t), m.rate(t), m.acceleration(t), np.zeros(self.n)
@@ -143,14 +144,15 @@ class PlanarTree:
             alpha = k["Jphi"] @ udot + k["bphi"]
             frame = FrameMotion(A, k["dphi"] * _Z, alpha * _Z, a_origin)
             g_body = A.T @ self.gravity
-            loads = terms.joint_loads(frame, g_body, eta, deta, ddeta)
+            moments = terms.deformed_moments(eta)
+            loads = terms.joint_loads(frame, g_body, eta, deta, ddeta, moments)
             Q, _, _, stiff = terms.elastic_equation(frame, g_body, eta, deta, ddeta)
             T = np.zeros((4 + len(idx), self.n))  # rows: a_O (3, body frame), α_z, η̈_j
             T[:3] = A.T @ k["Jv"]
             T[3] = k["Jphi"]
             T[4:, idx] = np.eye(len(idx))
             R += T.T @ np.concatenate([loads.force, [loads.moment[2]], Q])
-            M += T.T @ self.body_mass(j, eta) @ T
+            M += T.T @ self.body_mass(j, moments) @ T
             Kq[np.ix_(idx, idx)] += stiff
         for j, i in self.joint_index.items():
             joint = self.bodies[j].joint
@@ -158,10 +160,11 @@ class PlanarTree:
             Kq[i, i] += joint.stiffness
         return R, M, np.zeros_like(M), Kq
 
-    def body_mass(self, j, eta):
-        """Inertia block of body j on (a_O, α_z, η̈): the coefficients of F, M_z, Q."""
+    def body_mass(self, j, moments):
+        """Inertia block of body j on (a_O, α_z, η̈): the coefficients of F, M_z, Q, from its
+        deformed moments (∫w dm, ∫w_a Φ_bk dm, ∫w⊗w dm)."""
         terms, b = self.terms[j], self.bodies[j].body
-        first, Wd, Jw = terms.deformed_moments(eta)
+        first, Wd, Jw = moments
         n = b.n_modes
         Mb = np.zeros((4 + n, 4 + n))
         Mb[:3, :3] = b.mass * np.eye(3)
