@@ -325,23 +325,21 @@ def work_precision(cfg: dict, repeats: int) -> tuple[dict, list[str], dict]:
     texts.append(wp_table("Work-precision: mesh (6 modes, dt 1e-4)", mesh_rows, mesh_ref,
                           f"{ref_label}, same modes and dt"))
 
-    # Modes sweep (default mesh, dt 1e-4).
-    ref_n = cfg["modes_ref"]
-    mref = run_scene(base + [f"bodies.0.modes.count={ref_n}"], repeats)
-    modes_rows = [metrics(run_scene(base + [f"bodies.0.modes.count={n}"], repeats), mref, f"{n} modes", n=n)
-                  for n in cfg["modes"]]
-    modes_ref = metrics(mref, mref, f"{ref_n} modes (ref)", n=ref_n)
-    texts.append(wp_table("Work-precision: modes (default mesh P2 [20,2], dt 1e-4)", modes_rows, modes_ref,
-                          f"{ref_n} modes, same mesh and dt"))
+    def sweep(title, field, values, reference, label, note, tag):
+        """One parameter swept on the default scene, against a run at ``reference``."""
+        ref_run = run_scene(base + [f"{field}={reference!r}"], repeats)
+        rows = [metrics(run_scene(base + [f"{field}={v!r}"], repeats), ref_run, label(v), **{tag: v})
+                for v in values]
+        ref_row = metrics(ref_run, ref_run, label(reference) + " (ref)", **{tag: reference})
+        texts.append(wp_table(title, rows, ref_row, note))
+        return rows, ref_row
 
-    # Time-step sweep (default mesh and modes).
-    ref_dt = cfg["dt_ref"]
-    dref = run_scene(base + [f"simulation.dt={ref_dt!r}"], repeats)
-    dt_rows = [metrics(run_scene(base + [f"simulation.dt={dt!r}"], repeats), dref, f"dt {dt:g}", dt_value=dt)
-               for dt in cfg["dts"]]
-    dt_ref = metrics(dref, dref, f"dt {ref_dt:g} (ref)", dt_value=ref_dt)
-    texts.append(wp_table("Work-precision: time step (default mesh P2 [20,2], 6 modes)", dt_rows, dt_ref,
-                          f"dt {ref_dt:g}, same mesh and modes"))
+    modes_rows, modes_ref = sweep("Work-precision: modes (default mesh P2 [20,2], dt 1e-4)", "bodies.0.modes.count",
+                                  cfg["modes"], cfg["modes_ref"], lambda n: f"{n} modes",
+                                  f"{cfg['modes_ref']} modes, same mesh and dt", "n")
+    dt_rows, dt_ref = sweep("Work-precision: time step (default mesh P2 [20,2], 6 modes)", "simulation.dt",
+                            cfg["dts"], cfg["dt_ref"], lambda dt: f"dt {dt:g}",
+                            f"dt {cfg['dt_ref']:g}, same mesh and modes", "dt_value")
     result = {
         "mesh": {"rows": mesh_rows, "reference": mesh_ref},
         "modes": {"rows": modes_rows, "reference": modes_ref},
