@@ -11,7 +11,7 @@ import json
 import resource
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -52,6 +52,8 @@ class BodyPlan:
     free_joint: Joint | None = None  # spring, damper and applied torque of a free joint
     initial_angle: float = 0.0  # of a free joint [rad]
     initial_rate: float = 0.0  # [rad/s]
+    slide: PrescribedAngle | None = None  # prescribed translation ζ(t) of the joint [m]
+    slide_axis: np.ndarray | None = None
 
 
 @dataclass
@@ -294,7 +296,9 @@ def _run_tree(plan: RunPlan, out: Path, comm: MPI.Comm, progress: bool, timer: T
             red = body.reduce(bplan.n_modes)
         fe.append(body)
         reduced.append(red)
-        joint = Joint(prescribed=bplan.motion) if bplan.motion is not None else bplan.free_joint
+        joint = Joint(prescribed=bplan.motion) if bplan.motion is not None else replace(bplan.free_joint)
+        if bplan.slide is not None:
+            joint.slide, joint.slide_axis = bplan.slide, bplan.slide_axis
         if bplan.parent < 0:
             tree_bodies.append(TreeBody(red, joint))
         else:

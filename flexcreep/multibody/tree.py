@@ -8,7 +8,8 @@ paper's [Ψ], Eq. 66):
     R_j = R_p + A_p (X_P + Φ_P η_p),        φ_j = φ_p + Ψ_P η_p + θ_j.
 
 The generalized speeds u are the rates of the free joint angles and of every body's modal
-coordinates; prescribed joints enter through θ(t). The recursion gives for each body the
+coordinates; prescribed joints enter through θ(t), and a joint may also slide along a
+prescribed translation ζ(t) (the paper's ζ), which shifts the joint point. The recursion gives for each body the
 partial velocities (Jacobian rows) of its origin and its angle, Jv_j and Jφ_j (Eqs. 62–66),
 and the velocity-product (bias) accelerations, so that a_Rj = Jv_j u̇ + b_j and
 φ̈_j = Jφ_j u̇ + β_j. With T_j mapping u̇ to the body's (a_O, α, η̈_j) in body components,
@@ -48,6 +49,10 @@ class Joint:
     damping: float = 0.0
     rest: float = 0.0
     applied: Callable[[float], float] | None = None
+    # a prescribed translation ζ(t) [m] of the joint along ``slide_axis`` (parent frame, or
+    # inertial for ground): the paper's ζ; its θ, θ̇, θ̈ fields are read as ζ, ζ̇, ζ̈
+    slide: PrescribedAngle | None = None
+    slide_axis: np.ndarray = field(default_factory=lambda: np.array([1.0, 0.0, 0.0]))
 
     @property
     def free(self) -> bool:
@@ -103,9 +108,15 @@ class PlanarTree:
             else:
                 m = b.joint.prescribed
                 theta, rate, accel, Jtheta = m.angle(t), m.rate(t), m.acceleration(t), np.zeros(self.n)
+            slide = b.joint.slide
+            if slide is not None:
+                zeta = (slide.angle(t), slide.rate(t), slide.acceleration(t))
+                axis = b.joint.slide_axis
             if b.parent < 0:
                 phi, dphi, Jphi, bphi = theta, rate, Jtheta, accel
                 R, vR, Jv, bias = b.attach.copy(), np.zeros(3), np.zeros((3, self.n)), np.zeros(3)
+                if slide is not None:
+                    R, vR, bias = R + zeta[0] * axis, zeta[1] * axis, zeta[2] * axis
             else:
                 p = out[b.parent]
                 idx = self.modal_index[b.parent]
@@ -117,8 +128,11 @@ class PlanarTree:
                 Jphi[idx] += Psi_P
                 bphi = p["bphi"] + accel
                 Ap = p["A"]
-                r = Ap @ (b.attach + Phi_P @ eta_p)  # parent origin -> P, inertial
-                rdot_rel = Ap @ (Phi_P @ deta_p)
+                local, local_rate = b.attach + Phi_P @ eta_p, Phi_P @ deta_p
+                if slide is not None:
+                    local, local_rate = local + zeta[0] * axis, local_rate + zeta[1] * axis
+                r = Ap @ local  # parent origin -> joint, inertial
+                rdot_rel = Ap @ local_rate
                 zr = _ZT @ r
                 R = p["R"] + r
                 vR = p["vR"] + p["dphi"] * zr + rdot_rel
@@ -126,6 +140,8 @@ class PlanarTree:
                 Jv[:, idx] += Ap @ Phi_P
                 bias = (p["bias"] + p["bphi"] * zr + p["dphi"] ** 2 * (_ZT @ zr)  # ω × (ω × r)
                         + 2.0 * p["dphi"] * (_ZT @ rdot_rel))
+                if slide is not None:
+                    bias = bias + zeta[2] * (Ap @ axis)
             out.append(dict(phi=phi, dphi=dphi, Jphi=Jphi, bphi=bphi, A=rotation_z(phi), R=R, vR=vR, Jv=Jv,
                             bias=bias))
         return out

@@ -73,6 +73,9 @@ def _body(b: dict, index: int, parameters: dict, gravity: np.ndarray, names: lis
                     creep_k=b["creep"]["k"],
                     parent=-1 if b["parent"] == "ground" else names.index(b["parent"]),
                     free_joint=_free_joint(joint, parameters, index) if free else None,
+                    slide=None if joint["translation"] is None else PrescribedAngle.from_scene(
+                        angle=joint["translation"], parameters=parameters, field=f"bodies[{index}].joint.translation"),
+                    slide_axis=np.array(joint["slide_axis"]) / np.linalg.norm(joint["slide_axis"]),
                     initial_angle=joint["angle0"], initial_rate=joint["rate0"])
 
 

@@ -204,6 +204,13 @@ FIELDS: tuple[Field, ...] = (
           check=lambda v: None if math.isfinite(v) else "a finite value", bad=(math.inf,), allowed="finite"),
     Field(B + "joint.torque", "str", "Free joint: applied torque τ(t) as an expression of t.", None,
           unit="N m", bad=("sin(",), allowed="expression of t"),
+    Field(B + "joint.translation", "str", "A prescribed translation ζ(t) of the joint point along "
+          "`slide_axis` (the paper's ζ), as an expression of t.", None, unit="m", bad=("t**",),
+          allowed="expression of t"),
+    Field(B + "joint.slide_axis", "floats", "Direction of `translation` (parent frame; inertial for "
+          "ground), normalised.", [1.0, 0.0, 0.0],
+          check=lambda v: None if len(v) == 3 and math.isfinite(sum(v)) and sum(x * x for x in v) > 0 else
+          "3 finite components, not all zero", bad=([0.0, 0.0, 0.0],), allowed="3 components, nonzero"),
     Field("creep_phase.duration", "float", "Length of a quasi-static creep phase before the dynamic "
           "phase (0: none): the link is held at `pose` under gravity and temperature while it creeps "
           "(full nodal finite elements); its creep strain then loads the dynamic phase.", 0.0,
@@ -351,13 +358,16 @@ def _validate_body(raw, index: int, base: Path, parameters: dict) -> dict:
     joint = body["joint"]
     if joint["angle"] is not None and joint["rate"] is not None:
         raise SceneError(f"{where}.joint: give at most one of 'angle' or 'rate' (neither: a free joint)")
-    if joint["torque"] is not None:
-        from flexcreep.multibody.motion import parse_time_expression
+    from flexcreep.multibody.motion import PrescribedAngle, parse_time_expression
 
-        try:
+    try:
+        if joint["torque"] is not None:
             parse_time_expression(joint["torque"], parameters, f"{where}.joint.torque")
-        except ValueError as err:
-            raise SceneError(str(err)) from None
+        if joint["translation"] is not None:
+            PrescribedAngle.from_scene(angle=joint["translation"], parameters=parameters,
+                                       field=f"{where}.joint.translation")
+    except ValueError as err:
+        raise SceneError(str(err).replace(f"{where}.joint.translation.angle", f"{where}.joint.translation")) from None
     creep = body["creep"]
     from flexcreep.materials.creep import law_from_fields
 
@@ -388,10 +398,11 @@ def _validate_body(raw, index: int, base: Path, parameters: dict) -> dict:
 
 
 def is_tree(scene: dict) -> bool:
-    """More than one body, or a free joint: the planar-tree path (rather than the single
-    driven link with its creep, thermal and stiffening options)."""
+    """More than one body, a free joint or a sliding joint: the planar-tree path (rather than
+    the single driven link with its creep, thermal and stiffening options)."""
     bodies = scene["bodies"]
-    return len(bodies) > 1 or (bodies[0]["joint"]["angle"] is None and bodies[0]["joint"]["rate"] is None)
+    joint = bodies[0]["joint"]
+    return len(bodies) > 1 or (joint["angle"] is None and joint["rate"] is None) or joint["translation"] is not None
 
 
 def _validate_topology(scene: dict) -> None:

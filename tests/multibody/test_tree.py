@@ -141,3 +141,24 @@ def test_free_spinning_flexible_body_conserves_angular_momentum():
           f"{rates.min():.3f}..{rates.max():.3f} rad/s")
     assert drift < 1e-6
     assert rates.max() - rates.min() > 1e-3  # the deformation really exchanges momentum
+
+
+def test_pendulum_on_a_prescribed_sliding_support():
+    """A point-mass pendulum whose pivot slides horizontally, x_s = 0.2 sin(3t) (a prescribed
+    translation ζ): its angle ϑ from the downward vertical follows
+    ϑ̈ = −(g/L) sin ϑ − (ẍ_s/L) cos ϑ (scipy DOP853, rtol 1e-11) within 1e-5 rad over 3 s."""
+    L, m = 0.7, 1.3
+    slide = PrescribedAngle.from_scene(angle="0.2*sin(3*t)")
+    tree = PlanarTree([TreeBody(point_mass(m, L), Joint(slide=slide))], np.array([0.0, -G]))
+    a0 = 0.4
+    _, states = integrate(tree, np.array([a0 - math.pi / 2]), np.zeros(1), 1e-3, 3.0, every=10)
+
+    def rhs(t, y):
+        return [y[1], -G / L * math.sin(y[0]) + 0.2 * 9.0 * math.sin(3 * t) / L * math.cos(y[0])]
+
+    t = np.array([s.t for s in states])
+    ref = solve_ivp(rhs, (0, t[-1]), [a0, 0.0], t_eval=t, method="DOP853", rtol=1e-11, atol=1e-12).y[0]
+    ours = np.array([s.q[0] for s in states]) + math.pi / 2
+    error = np.abs(ours - ref).max()
+    print(f"sliding-support pendulum: max deviation {error:.2e} rad")
+    assert error < 1e-5
