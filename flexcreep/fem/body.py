@@ -336,7 +336,6 @@ class FlexibleBody:
         tip = np.zeros((3, n))
         for a in range(d):
             tip[a] = self.project(self.vector(self.tip_average_form(a)))
-        tip_point = np.array([self.model.geometry.length, 0.0, 0.0])
         rotation = np.zeros((3, n))  # tip-face mean of the small rotation ½ curl u
         curl = ufl.curl(v) if d == 3 else ufl.as_vector([0, 0, v[1].dx(0) - v[0].dx(1)])
         for a in range(3):
@@ -345,7 +344,7 @@ class FlexibleBody:
         return ReducedBody(
             name=self.name, mass=mass, S=S, J=J, C=C, D=D, E=E, K=Kr, omegas=self.omegas.copy(),
             n_corrections=len(self._modes) - self.n_eigen,
-            probes={"tip": tip, "tip_rotation": rotation}, probe_points={"tip": tip_point, "tip_rotation": tip_point},
+            probes={"tip": tip, "tip_rotation": rotation},
             K_sigma={state: self.geometric_stiffness(state) for state in stiffening_states},
         )
 

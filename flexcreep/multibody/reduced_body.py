@@ -32,7 +32,6 @@ class ReducedBody:
     K: np.ndarray  # (n, n) reduced stiffness [N/m per modal unit]
     omegas: np.ndarray  # (n,) clamped-interface natural circular frequencies [rad/s]
     probes: dict[str, np.ndarray] = field(default_factory=dict)  # name -> (3, n) modal map
-    probe_points: dict[str, np.ndarray] = field(default_factory=dict)  # name -> (3,) position X
     K_sigma: dict[str, np.ndarray] = field(default_factory=dict)  # unit load state -> (n, n)
     n_corrections: int = 0  # trailing basis vectors that are static corrections, not eigenmodes
 

@@ -231,7 +231,3 @@ class PlanarTree:
             total += (b.mass * np.cross(R, vR)[2] + np.cross(R, A @ w_rate)[2]
                       + np.cross(A @ first, vR)[2] + spin)
         return float(total)
-
-    def angle_rates(self, t, q, u) -> np.ndarray:
-        """φ̇ of every body."""
-        return np.array([k["dphi"] for k in self.kinematics(t, q, u)])

@@ -37,12 +37,8 @@ class Field:
     allowed: str = ""  # human-readable form of `check` for docs/scenes.md (choices are listed as is)
 
     @property
-    def key(self) -> str:
-        return self.path.rsplit(".", 1)[-1]
-
-    @property
     def section(self) -> str:
-        return self.path.rsplit(".", 1)[0] if "." in self.path else ""
+        return _section(self.path)
 
 
 def positive(v):
@@ -246,7 +242,6 @@ FIELDS: tuple[Field, ...] = (
     Field("output.plots", "bool", "Write PNG plots of the probe series.", True, bad=(1,)),
 )
 FIELDS_BY_PATH = {f.path: f for f in FIELDS}
-SECTIONS = {f.section for f in FIELDS if f.section}
 
 
 def default_scene_path() -> Path:
