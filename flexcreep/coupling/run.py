@@ -322,7 +322,7 @@ def _run_tree(plan: RunPlan, out: Path, comm: MPI.Comm, progress: bool, timer: T
         for j, red in enumerate(reduced):
             tip = red.probes["tip"][:2] @ s.q[tree.modal_index[j]]
             values += [tip[0], tip[1], kin[j]["phi"]]
-        series.record(s.t, values + [tree.energy(s.t, s.q, s.v)])
+        series.record(s.t, values + [tree.energy(s.t, s.q, s.v, kin)])
 
     writers = []
     if plan.xdmf:

@@ -195,9 +195,10 @@ class PlanarTree:
         return Mb
 
     # -- diagnostics ---------------------------------------------------------------------------
-    def energy(self, t, q, u) -> float:
-        """Kinetic + strain + gravity + hinge-spring energy of the whole tree [J]."""
-        kin = self.kinematics(t, q, u)
+    def energy(self, t, q, u, kin=None) -> float:
+        """Kinetic + strain + gravity + hinge-spring energy of the whole tree [J] (``kin``:
+        the kinematics at (t, q, u), when the caller has them already)."""
+        kin = self.kinematics(t, q, u) if kin is None else kin
         total = 0.0
         for j, (k, terms) in enumerate(zip(kin, self.terms)):
             idx = self.modal_index[j]
