@@ -65,6 +65,20 @@ def _history_state(law_name, model, rng, n=6, k=1.0):
     return st, eps_b, T
 
 
+def _fd_tangent(st, eps, T, model, h=1e-8):
+    """Central finite differences of the trial stress over [1e4, 2e4] s with respect to
+    each total-strain component (the committed state is left untouched)."""
+    C_fd = np.zeros((eps.shape[0], NIN[model], NIN[model]))
+    for j in range(NIN[model]):
+        ep, em = eps.copy(), eps.copy()
+        ep[:, j] += h
+        em[:, j] -= h
+        sp = st.update(ep, None, 1e4, 2e4, T)[0].copy()
+        sm = st.update(em, None, 1e4, 2e4, T)[0]
+        C_fd[:, :, j] = (sp - sm) / (2 * h)
+    return C_fd
+
+
 # ------------------------------------------------------------------ tangent (FD)
 @pytest.mark.parametrize("model", ["3d", "plane_strain", "plane_stress"])
 @pytest.mark.parametrize("law_name", list(LAWS))
@@ -82,16 +96,7 @@ def test_consistent_tangent_finite_differences(law_name, model):
     st, eps, T = _history_state(law_name, model, rng)
     _, C = st.update(eps, None, 1e4, 2e4, T)
     C = C.copy()
-    h = 1e-8
-    C_fd = np.zeros_like(C)
-    for j in range(NIN[model]):
-        ep, em = eps.copy(), eps.copy()
-        ep[:, j] += h
-        em[:, j] -= h
-        sp, _ = st.update(ep, None, 1e4, 2e4, T)
-        sp = sp.copy()
-        sm, _ = st.update(em, None, 1e4, 2e4, T)
-        C_fd[:, :, j] = (sp - sm) / (2 * h)
+    C_fd = _fd_tangent(st, eps, T, model)
     scale = np.max(np.abs(C), axis=(1, 2))
     err = np.max(np.abs(C_fd - C), axis=(1, 2)) / scale
     D = st.elastic_tangent
@@ -115,15 +120,7 @@ def test_tangent_with_dynamic_creep_coefficient():
             st, eps, T = _history_state(law_name, model, rng, k=0.75)
             _, C = st.update(eps, None, 1e4, 2e4, T)
             C = C.copy()
-            h = 1e-8
-            C_fd = np.zeros_like(C)
-            for j in range(NIN[model]):
-                ep, em = eps.copy(), eps.copy()
-                ep[:, j] += h
-                em[:, j] -= h
-                sp = st.update(ep, None, 1e4, 2e4, T)[0].copy()
-                sm = st.update(em, None, 1e4, 2e4, T)[0]
-                C_fd[:, :, j] = (sp - sm) / (2 * h)
+            C_fd = _fd_tangent(st, eps, T, model)
             err = np.max(np.abs(C_fd - C), axis=(1, 2)) / np.max(np.abs(C), axis=(1, 2))
             assert np.all(err <= 1e-6), (law_name, model, err)
 
