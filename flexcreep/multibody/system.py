@@ -53,6 +53,7 @@ class SwingingLink:
         a constant (n,) array or a function of t returning one; None for none."""
         self.body = body
         self.eigenstrain_load = eigenstrain_load
+        self._f_T_at = None  # (t, Φᵀ f_T(t)) of the last evaluation of a time-dependent load
         self.terms = ModalBodyTerms(body)
         self.motion = motion
         self.gravity = np.zeros(3)
@@ -93,18 +94,26 @@ class SwingingLink:
             stiff = stiff - np.tensordot(g_body, self._K_accel, axes=1)
         load = accel * self._load_Z + (rate * rate) * self._load_ZZ - self._Ct @ g_body
         if self.eigenstrain_load is not None:
-            f_T = self.eigenstrain_load
-            load = load - (f_T(t) if callable(f_T) else f_T)
+            load = load - self.eigenstrain_force(t)
         R = self.terms.M @ qdd + damping @ v + stiff @ q + load
         return R, self.terms.M, damping, stiff
+
+    def eigenstrain_force(self, t: float) -> np.ndarray:
+        """Φᵀ f_T at t; a time-dependent load is evaluated once per time (the Newton
+        iterations and the probes of a step share it)."""
+        f_T = self.eigenstrain_load
+        if not callable(f_T):
+            return f_T
+        if self._f_T_at is None or self._f_T_at[0] != t:
+            self._f_T_at = (t, f_T(t))
+        return self._f_T_at[1]
 
     def static_gravity_deflection(self, t: float) -> np.ndarray:
         """η of the static equilibrium at the pose θ(t) under gravity and the eigenstrain
         loads, without inertia: K η = Cᵀ g_body + f_T (the link resting at its pose)."""
         rhs = self._Ct @ self.gravity_body(self.motion.angle(t))
         if self.eigenstrain_load is not None:
-            f_T = self.eigenstrain_load
-            rhs = rhs + (f_T(t) if callable(f_T) else f_T)
+            rhs = rhs + self.eigenstrain_force(t)
         return np.linalg.solve(self.body.K, rhs)
 
     def quasi_static_deflection(self, t: float) -> np.ndarray:
@@ -143,8 +152,7 @@ class SwingingLink:
         """½ηᵀKη − f_T·η: with eigenstrains, ½∫(ε − ε*)ᵀD(ε − ε*) dV up to a constant."""
         energy = 0.5 * (q @ self.body.K @ q)
         if self.eigenstrain_load is not None:
-            f_T = self.eigenstrain_load
-            energy -= (f_T(t) if callable(f_T) else f_T) @ q
+            energy -= self.eigenstrain_force(t) @ q
         return energy
 
     def diagnostics(self, t, q, v, qdd) -> Diagnostics:
