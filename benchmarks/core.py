@@ -344,7 +344,7 @@ def work_precision(cfg: dict, repeats: int) -> tuple[dict, list[str], dict]:
         "mesh": {"rows": mesh_rows, "reference": mesh_ref},
         "modes": {"rows": modes_rows, "reference": modes_ref},
         "dt": {"rows": dt_rows, "reference": dt_ref},
-        "t_end": float(mref["t"][-1]), "repeats": repeats,
+        "t_end": float(ref["t"][-1]), "repeats": repeats,
     }
     return result, texts, curves
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import ufl
 from bodies import make_body
-from dolfinx import fem, mesh as dmesh
+from dolfinx import mesh as dmesh
 from references.beam_creep import cantilever_tip_creep, stationary_curvature_rate, stationary_stress
 
 from flexcreep.coupling.eigenstrains import Eigenstrains

@@ -92,7 +92,6 @@ def eval_expression(expression, mesh, cells):
 def component_dirichlet(V, component: int, dim: int, entities=None, marker=None):
     """u_component = 0 on the given entities of dimension ``dim`` (topological), or at the
     dofs whose coordinates satisfy ``marker`` (geometrical)."""
-    import numpy as np
     from petsc4py import PETSc
 
     sub = V.sub(component)

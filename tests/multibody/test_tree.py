@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
-from test_floating_frame import GRAVITY, K, PHI, X, eta, masses, point_mass_body
+from test_floating_frame import GRAVITY, PHI, X, eta, point_mass_body
 
 from flexcreep.multibody.integrators import GeneralizedAlpha
 from flexcreep.multibody.motion import PrescribedAngle
