@@ -37,6 +37,7 @@ for _p in (ROOT, ROOT / "tests"):  # run from a checkout; the beam reference liv
         sys.path.insert(0, str(_p))
 
 import numpy as np  # noqa: E402
+from references.spin_up import tip_deflection  # noqa: E402
 from scipy.optimize import brentq  # noqa: E402
 
 from benchmarks.core import COMM, NO_FILES, banner, bench_args, finish, mesh_label, plt, table  # noqa: E402
@@ -44,7 +45,6 @@ from flexcreep.coupling.run import run  # noqa: E402
 from flexcreep.io.probes import read_csv  # noqa: E402
 from flexcreep.scene.builder import build  # noqa: E402
 from flexcreep.scene.schema import load  # noqa: E402
-from references.spin_up import tip_deflection  # noqa: E402
 
 SCENE = ROOT / "demos" / "spin_up.toml"
 BEAM = {"L": 10.0, "rhoA": 1.2, "EI": 1.4e4}  # the beam of the scene and of the reference

@@ -48,7 +48,7 @@ def _spin_range(text: str) -> list[float]:
         start, stop, count = text.split(":")
         values = np.linspace(float(start), float(stop), int(count))
     except ValueError:
-        raise argparse.ArgumentTypeError(f"--spin-range {text!r}: expected START:STOP:N, e.g. 0:12:25")
+        raise argparse.ArgumentTypeError(f"--spin-range {text!r}: expected START:STOP:N, e.g. 0:12:25") from None
     if len(values) < 2:
         raise argparse.ArgumentTypeError(f"--spin-range {text!r}: N must be at least 2")
     return values.tolist()

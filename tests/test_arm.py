@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from mpi4py import MPI
 
-from flexcreep.coupling.run import RunFailed, build_body, run, Timer
+from flexcreep.coupling.run import RunFailed, Timer, build_body, run
 from flexcreep.io.probes import read_csv
 from flexcreep.multibody.integrators import GeneralizedAlpha
 from flexcreep.multibody.motion import PrescribedAngle

@@ -15,7 +15,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from probe_compare import probe_deviation
 
 from flexcreep.io.probes import read_csv

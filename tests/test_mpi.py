@@ -11,7 +11,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from probe_compare import probe_deviation
 
 from flexcreep.io.probes import read_csv
@@ -47,8 +46,9 @@ def both_series(tmp_path, name="probes.csv"):
 
 def test_two_ranks_give_the_serial_probe_series(tmp_path):
     """Default scene, 0.05 s: every probe column on 2 ranks equals the serial one to 1e-8 of its
-    peak (tip displacement against its magnitude, see probe_compare), and both runs write the same set of files. Each run generates its mesh afresh in
-    its own cache (Gmsh on rank 0, written as .msh, read back on all ranks)."""
+    peak (tip displacement against its magnitude, see probe_compare), and both runs write the
+    same set of files. Each run generates its mesh afresh in its own cache (Gmsh on rank 0,
+    written as .msh, read back on all ranks)."""
     flexcreep("run", "--out", str(tmp_path / "serial"), "--quiet", *SHORT,
               FLEXCREEP_MESH_CACHE=str(tmp_path / "cache-serial"))
     flexcreep("run", "--out", str(tmp_path / "mpi"), "--quiet", *SHORT, ranks=2,

@@ -14,8 +14,6 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 import scipy.sparse.linalg as sla
-from scipy.integrate import quad
-from scipy.linalg import expm
 
 # tests/conftest.py puts tests/ on sys.path (project convention).
 from references.beams import (
@@ -26,6 +24,8 @@ from references.beams import (
     euler_bernoulli_cantilever_roots,
     timoshenko_cantilever_omegas,
 )
+from scipy.integrate import quad
+from scipy.linalg import expm
 
 # Steel, solid rectangular section b x h.
 E, NU, RHO = 210e9, 0.3, 7850.0

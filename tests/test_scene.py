@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 
 from flexcreep.scene import docs, schema
-from flexcreep.scene.schema import B, FIELDS, FIELDS_BY_PATH, REQUIRED, SceneError
+from flexcreep.scene.schema import FIELDS, FIELDS_BY_PATH, REQUIRED, B, SceneError
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs" / "scenes.md"

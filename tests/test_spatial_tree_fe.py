@@ -12,6 +12,7 @@ from bodies import make_body
 from dolfinx import fem
 from mpi4py import MPI
 from petsc4py import PETSc
+from references.spatial import turned_body
 
 from flexcreep.coupling.run import run
 from flexcreep.io.probes import read_csv
@@ -21,7 +22,6 @@ from flexcreep.multibody.system import SwingingLink
 from flexcreep.multibody.tree import Joint, Tree, TreeBody
 from flexcreep.scene import schema
 from flexcreep.scene.builder import build
-from references.spatial import turned_body
 
 L, H, TH = 1.0, 0.1, 0.05
 SPIN_UP = "40*(t - sin(10*t)/10)"  # smooth spin-up to 40 rad/s, θ̈(0) = 0

@@ -190,7 +190,8 @@ def test_rigid_child_is_the_limit_of_a_stiff_flexible_one():
             s = ga.step(tree, s)
             if (i + 1) % 10 == 0:
                 eta = s.q[tree.modal_index[0]]
-                rows.append([s.q[0], s.q[0] + link.probes["tip_rotation"][2] @ eta + s.q[1], link.probes["tip"][1] @ eta])
+                slope = link.probes["tip_rotation"][2] @ eta
+                rows.append([s.q[0], s.q[0] + slope + s.q[1], link.probes["tip"][1] @ eta])
         histories.append(np.array(rows))
     rigid, stiff = histories
     angle_error = np.abs(rigid[:, :2] - stiff[:, :2]).max()

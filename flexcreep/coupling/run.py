@@ -17,12 +17,12 @@ from pathlib import Path
 import numpy as np
 from mpi4py import MPI
 
+from flexcreep.coupling.dynamic_creep import DynamicCreep
+from flexcreep.coupling.eigenstrains import Eigenstrains
+from flexcreep.coupling.phases import CreepPhaseFailed, creep_increment_load, creep_phase, held_gravity_load
 from flexcreep.fem._compat import DOLFINX_VERSION
 from flexcreep.fem.body import BodyModel, FlexibleBody
 from flexcreep.fem.mesh import LinkGeometry, MeshSpec, link_mesh, msh_path
-from flexcreep.coupling.eigenstrains import Eigenstrains
-from flexcreep.coupling.dynamic_creep import DynamicCreep
-from flexcreep.coupling.phases import CreepPhaseFailed, creep_increment_load, creep_phase, held_gravity_load
 from flexcreep.fem.quadrature import QuadratureBridge
 from flexcreep.io.probes import ProbeSeries
 from flexcreep.io.xdmf import BodyXDMF

@@ -9,8 +9,8 @@ that outputs can rebuild the displacement field u = Φ η on the mesh.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
 
 import numpy as np
 import ufl

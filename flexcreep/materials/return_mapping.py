@@ -653,7 +653,7 @@ def plane_stress_return(
     idx = np.arange(N)
     zi = z
     outer_max = 50
-    for it in range(1, outer_max + 1):
+    for _ in range(outer_max):
         mi = mech[idx].copy()
         mi[:, 2] = zi
         res, g = _point_update(

@@ -30,6 +30,7 @@ import numpy as np
 from flexcreep.multibody.reduced_body import ReducedBody
 from flexcreep.multibody.stiffening import GENERAL_STATES, coefficients
 
+
 def skew(w: np.ndarray) -> np.ndarray:
     """w̃ with w̃ x = w × x."""
     x, y, z = np.asarray(w, dtype=float).tolist()  # Python floats: ~5× faster for one 3-vector

@@ -40,7 +40,7 @@ class State:
     qdd: np.ndarray  # physical acceleration q̈
     a: np.ndarray  # generalized-α acceleration-like variable
 
-    def copy(self) -> "State":
+    def copy(self) -> State:
         return State(self.t, self.q.copy(), self.v.copy(), self.qdd.copy(), self.a.copy())
 
 

@@ -8,8 +8,8 @@ plain Python functions of a float (cheap enough for the time loop).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import sympy
 from sympy.parsing.sympy_parser import parse_expr, standard_transformations
@@ -64,7 +64,7 @@ class PrescribedAngle:
         angle0: float = 0.0,
         parameters: dict[str, float] | None = None,
         field: str = "joint.motion",
-    ) -> "PrescribedAngle":
+    ) -> PrescribedAngle:
         parameters = parameters or {}
         if (angle is None) == (rate is None):
             raise ValueError(f"{field}: give exactly one of 'angle' or 'rate'")

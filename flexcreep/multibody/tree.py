@@ -36,8 +36,8 @@ assembled from the bodies' inertia blocks. Cost per step: O(bodies × modes²), 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
 
 import numpy as np
 

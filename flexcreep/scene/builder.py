@@ -10,11 +10,10 @@ from flexcreep.fem.body import BodyModel
 from flexcreep.fem.mesh import LinkGeometry, MeshSpec
 from flexcreep.materials.creep import law_from_fields
 from flexcreep.materials.elastic import IsotropicElastic
-from flexcreep.multibody.motion import parse_time_expression
+from flexcreep.multibody.motion import PrescribedAngle, parse_time_expression
+from flexcreep.multibody.stiffening import revolute_z_states, tip_load_states, tree_states
 from flexcreep.multibody.tree import FreeSlide, Joint
 from flexcreep.scene.schema import is_tree, property_tables, temperature_field
-from flexcreep.multibody.motion import PrescribedAngle
-from flexcreep.multibody.stiffening import revolute_z_states, tip_load_states, tree_states
 
 
 def build(scene: dict) -> RunPlan:

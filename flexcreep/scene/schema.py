@@ -12,10 +12,11 @@ import copy
 import keyword
 import math
 import tomllib
+from collections.abc import Callable
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 REQUIRED = object()
 
@@ -473,7 +474,8 @@ def _validate_body(raw, index: int, base: Path, parameters: dict, horizon: float
                             activation_energy=creep["activation_energy"], name=f"{where}.creep")
         except ValueError as err:
             raise SceneError(str(err)) from None
-    if creep["law"] != "none" and body["geometry"]["kind"] == "rectangle" and material["stress_state"] == "plane_strain":
+    planar = body["geometry"]["kind"] == "rectangle"
+    if creep["law"] != "none" and planar and material["stress_state"] == "plane_strain":
         raise SceneError(f"{where}.material.stress_state = 'plane_strain' with {where}.creep.law = "
                          f"{creep['law']!r}: creep is available for plane_stress links and 3-D bodies "
                          "(the creep phase's nodal solver is in-plane)")

@@ -13,7 +13,8 @@ import numpy as np
 import pytest
 import ufl
 from bodies import STEEL
-from dolfinx import fem, mesh as dmesh
+from dolfinx import fem
+from dolfinx import mesh as dmesh
 from petsc4py import PETSc
 from scipy.integrate import quad
 

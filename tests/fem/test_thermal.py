@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 import ufl
 from bodies import make_body
-from dolfinx import fem, mesh as dmesh
+from dolfinx import fem
+from dolfinx import mesh as dmesh
 
 from flexcreep.fem import _compat
 from flexcreep.fem.quadrature import QuadratureBridge

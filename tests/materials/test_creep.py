@@ -16,6 +16,7 @@ import re
 import numpy as np
 import pytest
 
+from flexcreep.materials import tensors
 from flexcreep.materials.creep import (
     GAS_CONSTANT,
     Andrade,
@@ -27,7 +28,6 @@ from flexcreep.materials.creep import (
     RateExpression,
 )
 from flexcreep.materials.elastic import IsotropicElastic
-from flexcreep.materials import tensors
 from flexcreep.materials.return_mapping import CreepState
 
 E, NU = 200e9, 0.3

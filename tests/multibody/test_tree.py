@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from references.spatial import rigid_spatial_pendulum_reference, rotation_taking, turned_body
 from scipy.integrate import solve_ivp
 from test_floating_frame import GRAVITY, PHI, X, eta, point_mass_body
 
@@ -14,7 +15,6 @@ from flexcreep.multibody.motion import PrescribedAngle
 from flexcreep.multibody.reduced_body import ReducedBody
 from flexcreep.multibody.system import SwingingLink
 from flexcreep.multibody.tree import FreeSlide, Joint, Tree, TreeBody, elastic_rotation
-from references.spatial import rigid_spatial_pendulum_reference, rotation_taking, turned_body
 
 G = 9.81
 
