@@ -82,6 +82,9 @@ WRONG_TYPE = {
     "pairs": (1.0, [1.0, 2.0], [[300.0, "x"]], [[300.0, True]]),
     "ints": ([1.5, 2], "x"),
     "table": ([1.0], 2.0, {"A": True}),
+    "site": (True, 2.5, [0.5, "x", 0.0]),
+    "tables": ("x", {"at": "tip"}),
+    "exprs": ("0", [0.0, True, 0.0], ["0", "0"]),
 }
 
 # Bad values beyond FIELDS' own, for rules added after the table was written.
@@ -252,7 +255,8 @@ def test_spatial_tree_rules():
     (B + "colour", 1, "bodies[0].colour"),                      # directly under [[bodies]]
     (B + "mesh.refine", 1, "bodies[0].mesh.refine"),            # a body sub-table
     (B + "material.G", 8e10, "bodies[0].material.G"),
-    (B + "damping", {"ratio": 0.01}, "bodies[0].damping"),      # an unknown body sub-table
+    (B + "friction", {"mu": 0.1}, "bodies[0].friction"),        # an unknown body sub-table
+    (B + "damping.zeta", [0.01], "bodies[0].damping.zeta"),      # a key of a known sub-table
     (B + "geometry.size", {"x": 1.0}, "bodies[0].geometry.size"),  # a table inside a sub-table
 ], ids=lambda x: x if isinstance(x, str) else None)
 def test_unknown_key_rejected(path, value, named):

@@ -11,6 +11,7 @@ import json
 import resource
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -29,6 +30,7 @@ from flexcreep.io.xdmf import BodyXDMF
 from flexcreep.materials.creep import CreepLaw
 from flexcreep.materials.thermal import TemperatureField
 from flexcreep.multibody.integrators import GeneralizedAlpha, State
+from flexcreep.multibody.loads import AppliedLoad, modal_damping, rayleigh_damping
 from flexcreep.multibody.motion import PrescribedAngle
 from flexcreep.multibody.system import SwingingLink
 from flexcreep.multibody.tree import FreeSlide, Joint, Tree, TreeBody, spinning_eigenvalues
@@ -61,6 +63,21 @@ class BodyPlan:
     initial_slide_rate: float = 0.0  # [m/s]
     joint_axis: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, 1.0]))  # revolute axis
     correction_states: tuple[str, ...] = ()  # unit load states whose static responses join the basis
+    attach: str | int | list = "tip"  # where on the parent the joint sits (FlexibleBody.load_site)
+    damping: tuple[str, list[float]] | None = None  # ("ratio", [ζ, ...]) or ("rayleigh", [α, β])
+    loads: list[LoadPlan] = field(default_factory=list)
+    facet_groups: dict = field(default_factory=dict)  # facet group -> the field naming it (checked on meshing)
+
+
+@dataclass
+class LoadPlan:
+    """An applied load before its site exists (multibody.loads.AppliedLoad)."""
+
+    at: str | int | list  # FlexibleBody.load_site
+    force: Callable[[float], np.ndarray] | None
+    moment: Callable[[float], np.ndarray] | None
+    inertial: bool
+    name: str  # the scene field, e.g. bodies[0].loads[1]
 
 
 @dataclass
@@ -121,6 +138,8 @@ def build_body(plan: BodyPlan, comm: MPI.Comm, timer: Timer) -> FlexibleBody:
         mesh = link_mesh(plan.geometry, plan.mesh, comm)
     with timer.phase("assembly"):
         body = FlexibleBody(mesh, plan.model, plan.name)
+        for group, name in plan.facet_groups.items():  # before the eigenproblem
+            body.facet_measure(group, name)
     with timer.phase("eigenproblem"):
         body.compute_modes(plan.n_modes)
     return body
@@ -328,19 +347,31 @@ def build_tree_bodies(plan: RunPlan, comm: MPI.Comm, timer: Timer):
             if bplan.correction_states:
                 body.add_static_corrections([body.unit_load_form(s) for s in bplan.correction_states])
             red = body.reduce(bplan.n_modes, bplan.stiffening_states)
+            loads = [AppliedLoad(body.load_site(load.at, f"{load.name}.at"), load.force, load.moment, load.inertial,
+                                 load.name) for load in bplan.loads]
         fe.append(body)
         reduced.append(red)
         joint = (Joint(prescribed=bplan.motion, axis=bplan.joint_axis) if bplan.motion is not None
                  else replace(bplan.free_joint, axis=bplan.joint_axis))
         if bplan.slide is not None:
             joint.slide, joint.slide_axis = bplan.slide, bplan.slide_axis
+        damping = None
+        if bplan.damping is not None:
+            kind, values = bplan.damping
+            damping = modal_damping(red, values) if kind == "ratio" else rayleigh_damping(red, *values)
         if bplan.parent < 0:
-            tree_bodies.append(TreeBody(red, joint))
-        else:
+            tree_bodies.append(TreeBody(red, joint, damping=damping, loads=loads))
+        elif bplan.attach == "tip":
             parent, geometry = reduced[bplan.parent], plan.bodies[bplan.parent].geometry
             tree_bodies.append(TreeBody(red, joint, parent=bplan.parent, attach=np.array([geometry.length, 0, 0]),
                                         attach_displacement=parent.probes["tip"],
-                                        attach_rotation=parent.probes["tip_rotation"]))
+                                        attach_rotation=parent.probes["tip_rotation"], damping=damping, loads=loads))
+        else:
+            with timer.phase("assembly"):
+                site = fe[bplan.parent].load_site(bplan.attach, f"{bplan.name}.attach")
+            tree_bodies.append(TreeBody(red, joint, parent=bplan.parent, attach=site.point,
+                                        attach_displacement=site.displacement, attach_rotation=site.rotation,
+                                        damping=damping, loads=loads))
     return fe, reduced, tree_bodies
 
 
@@ -364,7 +395,19 @@ def _run_tree(plan: RunPlan, out: Path, comm: MPI.Comm, progress: bool, timer: T
                for c in [*probe_columns(tip)[:tip], "angle", *(["slide"] if slide else []), "joint_torque",
                          *(f"joint_F{a}" for a in "xyz"[:d])]]
     energies = ("kinetic", "strain", "gravity", "springs")
-    series = ProbeSeries(columns + [f"energy_{e}" for e in energies] + ["energy_total"])
+    damped, loaded = sorted(tree.damping), tree.loaded  # energy dissipated, work of the applied loads
+    series = ProbeSeries(columns + [f"energy_{e}" for e in energies] + ["energy_total"]
+                         + [f"{names[j]}_energy_damping" for j in damped] + [f"{names[j]}_load_work" for j in loaded])
+    work = np.zeros(len(damped) + len(loaded))
+    last_power = []  # (t, powers) of the last recorded step: the trapezoidal rule over the steps
+
+    def accumulate(s: State, kin) -> np.ndarray:
+        dissipated, loads = tree.dissipation_powers(s.v), tree.load_powers(s.t, s.q, s.v, kin)
+        power = np.array([dissipated[j] for j in damped] + [loads[j] for j in loaded])
+        if last_power:
+            work[:] += 0.5 * (power + last_power[1]) * (s.t - last_power[0])
+        last_power[:] = s.t, power
+        return work
 
     def record(s: State):
         kin = tree.kinematics(s.t, s.q, s.v)
@@ -377,7 +420,8 @@ def _run_tree(plan: RunPlan, out: Path, comm: MPI.Comm, progress: bool, timer: T
             force, moment = reactions[j]
             values += [tree_body.joint.axis @ moment, *force[:d]]
         energy = tree.energies(s.t, s.q, s.v, kin)
-        series.record(s.t, values + [energy[e] for e in energies] + [sum(energy.values())])
+        extra = accumulate(s, kin).tolist() if work.size else []
+        series.record(s.t, values + [energy[e] for e in energies] + [sum(energy.values())] + extra)
 
     writers = []
     if plan.xdmf:

@@ -10,6 +10,7 @@ from pathlib import Path
 import dolfinx
 import dolfinx.fem
 import dolfinx.fem.petsc
+import dolfinx.geometry
 from dolfinx.io import gmshio
 from mpi4py import MPI
 
@@ -161,3 +162,36 @@ def reassemble_matrix(A, compiled_form, bcs, diagonal: float = 1.0):
     dolfinx.fem.petsc.assemble_matrix(A, compiled_form, bcs=bcs, diagonal=diagonal)
     A.assemble()
     return A
+
+
+def owned_cells_at(mesh, point):
+    """The locally owned cells that contain ``point`` (3 coordinates): none, one, or several
+    when it lies on their common boundary."""
+    import numpy as np
+
+    tdim = mesh.topology.dim
+    points = np.asarray(point, dtype=float).reshape(1, 3)
+    if hasattr(dolfinx.geometry, "bb_tree"):
+        tree = dolfinx.geometry.bb_tree(mesh, tdim)
+        candidates = dolfinx.geometry.compute_collisions_points(tree, points)
+    else:
+        tree = dolfinx.geometry.BoundingBoxTree(mesh, tdim)
+        candidates = dolfinx.geometry.compute_collisions(tree, points)
+    cells = np.asarray(dolfinx.geometry.compute_colliding_cells(mesh, candidates, points).links(0))
+    return cells[cells < mesh.topology.index_map(tdim).size_local]
+
+
+def interpolate_expression(u, expr) -> None:
+    """u ← the UFL expression interpolated at the interpolation points of u's element."""
+    points = u.function_space.element.interpolation_points
+    u.interpolate(dolfinx.fem.Expression(expr, points() if callable(points) else points))
+
+
+def discontinuous_space(mesh, degree: int, components: int):
+    """Discontinuous Lagrange functions of ``components`` values (1: scalar) and ``degree``."""
+    shape = () if components == 1 else (components,)
+    if hasattr(dolfinx.fem, "functionspace"):
+        return dolfinx.fem.functionspace(mesh, ("DG", degree, shape))
+    if components == 1:
+        return dolfinx.fem.FunctionSpace(mesh, ("DG", degree))
+    return dolfinx.fem.VectorFunctionSpace(mesh, ("DG", degree), dim=components)

@@ -20,9 +20,10 @@ from petsc4py import PETSc
 from slepc4py import SLEPc
 
 from flexcreep.fem import _compat
-from flexcreep.fem.mesh import JOINT_TAG, TIP_TAG, LinkGeometry, LinkMesh
+from flexcreep.fem.mesh import FACET_NAMES, JOINT_TAG, TIP_TAG, LinkGeometry, LinkMesh
 from flexcreep.materials.elastic import IsotropicElastic
 from flexcreep.materials.thermal import PropertyTable, thermal_strain
+from flexcreep.multibody.loads import LoadSite
 from flexcreep.multibody.reduced_body import ReducedBody
 from flexcreep.multibody.stiffening import TIP_LOADS, UNIT_LOADS
 
@@ -51,7 +52,7 @@ class FlexibleBody:
         self.dim = self.mesh.geometry.dim
         self.V = _compat.vector_space(self.mesh, model.degree)
         _compat.facet_integral_entities(self.mesh)
-        facets = link.facet_tags
+        facets = self.facet_tags = link.facet_tags
         joint_dofs = fem.locate_dofs_topological(self.V, self.dim - 1, facets.find(JOINT_TAG))
         zero = np.zeros(self.dim, dtype=PETSc.ScalarType)
         self.bcs = [fem.dirichletbc(zero, joint_dofs, self.V)]
@@ -88,6 +89,12 @@ class FlexibleBody:
 
     def strain(self, u):
         return ufl.sym(ufl.grad(u))
+
+    def small_rotation(self, u):
+        """½ curl u, the small rotation vector of a displacement (3 components; about z in 2-D)."""
+        if self.dim == 3:
+            return 0.5 * ufl.curl(u)
+        return ufl.as_vector([0, 0, 0.5 * (u[1].dx(0) - u[0].dx(1))])
 
     @property
     def element_model(self) -> str:
@@ -408,16 +415,78 @@ class FlexibleBody:
         for a in range(d):
             tip[a] = self.project(self.vector(self.tip_average_form(a)))
         rotation = np.zeros((3, n))  # tip-face mean of the small rotation ½ curl u
-        curl = ufl.curl(v) if d == 3 else ufl.as_vector([0, 0, v[1].dx(0) - v[0].dx(1)])
         for a in range(3):
             if d == 3 or a == 2:
-                rotation[a] = self.project(self.vector(0.5 * curl[a] / self.tip_area * self.ds_tip))
+                rotation[a] = self.project(self.vector(self.small_rotation(v)[a] / self.tip_area * self.ds_tip))
         return ReducedBody(
             name=self.name, mass=mass, S=S, J=J, C=C, D=D, E=E, K=Kr, omegas=self.omegas.copy(),
             n_corrections=len(self._modes) - self.n_eigen,
             probes={"tip": tip, "tip_rotation": rotation},
             K_sigma=self.geometric_stiffnesses(stiffening_states),
         )
+
+    def load_site(self, where, name: str) -> LoadSite:
+        """Where a load acts or a child attaches (multibody.loads), for the current basis: ``"body"``
+        (the whole volume: centroid, volume means of Φ and ½ curl Φ), a facet group by name
+        (``"tip"``, ``"joint"``) or tag number (centroid, facet means), or a point [x, y, z] of
+        the body frame (Φ and ½ curl Φ there, averaged over the cells that hold it). ``name``:
+        the scene field, for errors."""
+        if where == "body":
+            return self._region_site(self.dx, where, name)
+        if isinstance(where, (str, int)):
+            return self._region_site(self.facet_measure(where, name), where, name)
+        return self._point_site(np.asarray(where, dtype=float), name)
+
+    def facet_measure(self, group, name: str):
+        """The ds measure of a facet group (name or tag number); a ValueError naming the field
+        ``name`` if the mesh tags no facet with it."""
+        tag = FACET_NAMES.get(group, group)
+        if not isinstance(tag, int):
+            raise ValueError(f"{name} = {group!r} is not allowed: need 'body', a facet group "
+                             f"({', '.join(FACET_NAMES)} or a tag number) or a point [x, y, z]")
+        ds = ufl.Measure("ds", domain=self.mesh, subdomain_data=self.facet_tags)(tag)
+        if not self._scalar(fem.Constant(self.mesh, 1.0) * ds) > 0:
+            raise ValueError(f"{name} = {group!r}: body {self.name!r}'s mesh has no facets tagged {tag}")
+        return ds
+
+    def _region_site(self, measure, where, name: str) -> LoadSite:
+        size = self._scalar(fem.Constant(self.mesh, 1.0) * measure)
+        v = ufl.TestFunction(self.V)
+        rotation = self.small_rotation(v)
+        point, displacement, turn = np.zeros(3), np.zeros((3, len(self._modes))), np.zeros((3, len(self._modes)))
+        for a in range(self.dim):
+            point[a] = self._scalar(self.X[a] * measure) / size
+            displacement[a] = self.project(self.vector(v[a] / size * measure))
+        for a in range(3):
+            if self.dim == 3 or a == 2:
+                turn[a] = self.project(self.vector(rotation[a] / size * measure))
+        return LoadSite(point, displacement, turn)
+
+    def _point_site(self, X: np.ndarray, name: str) -> LoadSite:
+        """Φ and ½ curl Φ (interpolated exactly into discontinuous Lagrange of one degree
+        less) at X, averaged over the owned cells that contain it on every rank (so 2 ranks
+        give the serial value where X lies on a cell boundary)."""
+        cells = _compat.owned_cells_at(self.mesh, X)
+        found = self.comm.allreduce(len(cells), op=MPI.SUM)
+        if found == 0:
+            raise ValueError(f"{name} = {X.tolist()} is not a point of body {self.name!r} (outside its mesh)")
+        n, d = len(self._modes), self.dim
+        displacement, turn = np.zeros((3, n)), np.zeros((3, n))
+        mode = fem.Function(self.V)
+        rows = [0, 1, 2] if d == 3 else [2]
+        w = fem.Function(_compat.discontinuous_space(self.mesh, self.model.degree - 1, len(rows)))
+        rotation = self.small_rotation(mode)
+        expr = rotation if d == 3 else rotation[2]
+        points = np.tile(X, (len(cells), 1))
+        for k, phi in enumerate(self._modes):
+            mode.x.array[:] = phi.x.array
+            _compat.interpolate_expression(w, expr)
+            if len(cells):
+                displacement[:d, k] = mode.eval(points, cells).reshape(len(cells), d).sum(axis=0)
+                turn[rows, k] = w.eval(points, cells).reshape(len(cells), len(rows)).sum(axis=0)
+        displacement = self.comm.allreduce(displacement, op=MPI.SUM) / found
+        turn = self.comm.allreduce(turn, op=MPI.SUM) / found
+        return LoadSite(X.copy(), displacement, turn)
 
     def displacement(self, eta: np.ndarray, out: fem.Function) -> fem.Function:
         """u = Φ η written into ``out`` (a Function on self.V)."""

@@ -31,6 +31,7 @@ from flexcreep.fem import _compat
 CELL_TAG = 1
 JOINT_TAG = 1
 TIP_TAG = 2
+FACET_NAMES = {"joint": JOINT_TAG, "tip": TIP_TAG}  # facet groups by name (a mesh file may tag more by number)
 
 #: Where generated meshes are cached (overridable for read-only installs).
 MESH_CACHE = Path(os.environ.get("FLEXCREEP_MESH_CACHE", Path(__file__).parents[2] / "meshes" / "cache"))

@@ -31,17 +31,23 @@ where F_j = ∫(a − g) dm, M_j = ∫w × (a − g) dm and Q_j = ∫Φᵀ(a −
 are the closed-form body terms of ModalBodyTerms; a joint's generalized force is the axis
 component of the moment on the bodies it carries. The mass matrix Σ T_jᵀ M_j^body T_j is
 assembled from the bodies' inertia blocks. Cost per step: O(bodies × modes²), no mesh.
+
+A body may carry structural damping, C_d η̇ on its modal equations (the paper's [C_s],
+Eq. 78), and applied loads: forces and moments at sites of the body (multibody.loads), whose
+generalized forces (Eqs. 80–83) are subtracted from the body's (F, M, Q) before T_jᵀ acts, so
+they also enter the joint reactions. Bodies without either cost nothing more.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from flexcreep.multibody.floating_frame import FrameMotion, ModalBodyTerms, skew
+from flexcreep.multibody.floating_frame import FrameMotion, JointLoads, ModalBodyTerms, skew
+from flexcreep.multibody.loads import AppliedLoad
 from flexcreep.multibody.motion import PrescribedAngle
 from flexcreep.multibody.reduced_body import ReducedBody
 from flexcreep.multibody.system import quadratic_eigenvalues
@@ -164,6 +170,8 @@ class TreeBody:
     # (3, n_parent) Ψ_P, the small rotation vector per mode; a 1-D (n_parent,) array is the
     # z row of a planar parent
     attach_rotation: np.ndarray | None = None
+    damping: np.ndarray | None = None  # (n, n) structural damping C_d of the modal rates (multibody.loads)
+    loads: list[AppliedLoad] = field(default_factory=list)  # forces and moments at sites of the body
 
 
 class Tree:
@@ -190,6 +198,19 @@ class Tree:
             self.attach_maps.append((Phi, Psi))
         self.bodies = bodies
         self.terms = [ModalBodyTerms(b.body) for b in bodies]
+        self.damping, self.loaded = {}, [j for j, b in enumerate(bodies) if b.loads]  # only where given
+        for j, b in enumerate(bodies):
+            n = b.body.n_modes
+            if b.damping is not None:
+                C = np.asarray(b.damping, dtype=float)
+                if C.shape != (n, n) or not np.all(np.isfinite(C)):
+                    raise ValueError(f"bodies[{j}].damping: need a finite ({n}, {n}) matrix, got shape {C.shape}")
+                self.damping[j] = C
+            for load in b.loads:
+                s = load.site
+                if s.point.shape != (3,) or s.displacement.shape != (3, n) or s.rotation.shape != (3, n):
+                    raise ValueError(f"bodies[{j}] {load.name}: the site needs a (3,) point and (3, {n}) maps, got "
+                                     f"{s.point.shape}, {s.displacement.shape}, {s.rotation.shape}")
         self.gravity = np.zeros(3)
         self.gravity[: len(gravity)] = gravity
         # index map of the generalized speeds: free joint angles, free slides, modal coordinates
@@ -305,6 +326,8 @@ class Tree:
             moments = terms.deformed_moments(eta)
             loads = terms.joint_loads(frame, g_body, eta, deta, ddeta, moments)
             Q, _, _, stiff = terms.elastic_equation(frame, g_body, eta, deta, ddeta)
+            if b_loads := self.bodies[j].loads:
+                loads, Q = self._minus_applied(b_loads, t, k["A"], eta, loads, Q)
             T = np.zeros((6 + terms.n, self.n))  # rows: a_O, α (body frame), η̈_j
             T[:3] = At @ k["Jv"]
             T[3:6] = At @ k["Jw"]
@@ -324,7 +347,25 @@ class Tree:
             slide = self.bodies[j].joint.slide
             R[i] -= slide.force(t, q[i], u[i])
             Kq[i, i] += slide.stiffness
-        return R, M, np.zeros_like(M), Kq
+        Cu = np.zeros_like(M)
+        for j, C in self.damping.items():
+            idx = self._modal_slice[j]
+            R[idx] += C @ u[idx]
+            Cu[idx, idx] += C
+        return R, M, Cu, Kq
+
+    @staticmethod
+    def _minus_applied(applied, t, A, eta, loads, Q):
+        """A body's (F, M, Q) less the generalized forces of its applied loads (multibody.loads):
+        (f, (X_P + Φ_P η) × f + m, Φ_Pᵀ f + Ψ_Pᵀ m) per load, body frame."""
+        force, moment, Q = loads.force.copy(), loads.moment.copy(), Q.copy()
+        for load in applied:
+            f, m = load.resultants(t, A)
+            s = load.site
+            force -= f
+            moment -= cross(s.point + s.displacement @ eta, f) + m
+            Q -= s.displacement.T @ f + s.rotation.T @ m
+        return JointLoads(force, moment), Q
 
     def _add_geometric_stiffness(self, t, q, u, kin, frames, own_loads, R, Kq):
         """K_G η on the modal equations of the bodies reduced with unit states (Eqs. 49–51),
@@ -369,8 +410,33 @@ class Tree:
         own = []
         for j, (k, terms) in enumerate(zip(kin, self.terms)):
             idx = self._modal_slice[j]
-            own.append(terms.joint_loads(self._frame(k, udot), k["A"].T @ self.gravity, q[idx], u[idx], udot[idx]))
+            loads = terms.joint_loads(self._frame(k, udot), k["A"].T @ self.gravity, q[idx], u[idx], udot[idx])
+            if b_loads := self.bodies[j].loads:
+                loads = self._minus_applied(b_loads, t, k["A"], q[idx], loads, np.zeros(terms.n))[0]
+            own.append(loads)
         return self.subtree_loads(t, q, u, kin, own)[0]
+
+    def dissipation_powers(self, u) -> dict[int, float]:
+        """Per damped body, the power η̇ᵀ C_d η̇ its structural damping dissipates [W]."""
+        return {j: float(u[self._modal_slice[j]] @ C @ u[self._modal_slice[j]]) for j, C in self.damping.items()}
+
+    def load_powers(self, t, q, u, kin=None) -> dict[int, float]:
+        """Per loaded body, the power of its applied loads [W]: f·(v_O + ω × (X_P + Φ_P η) + Φ_P η̇)
+        + m·(ω + Ψ_P η̇) summed over its loads (body frame); uᵀ of their generalized forces."""
+        kin = self.kinematics(t, q, u) if kin is None else kin
+        powers = {}
+        for j in self.loaded:
+            idx = self._modal_slice[j]
+            A = kin[j]["A"]
+            v_O, omega, eta, deta = A.T @ kin[j]["vR"], A.T @ kin[j]["omega"], q[idx], u[idx]
+            power = 0.0
+            for load in self.bodies[j].loads:
+                f, m = load.resultants(t, A)
+                s = load.site
+                power += f @ (v_O + cross(omega, s.point + s.displacement @ eta) + s.displacement @ deta)
+                power += m @ (omega + s.rotation @ deta)
+            powers[j] = float(power)
+        return powers
 
     @staticmethod
     def _frame(k, udot) -> FrameMotion:
@@ -463,9 +529,8 @@ def spinning_eigenvalues(bodies: list[TreeBody], spin: float) -> np.ndarray:
     Im s ≥ 0, sorted by |s|; a real s > 0 is a divergence."""
     first = bodies[0]
     drive = PrescribedAngle.from_scene(rate=repr(float(spin)), field="spin")
-    tree = Tree([TreeBody(first.body, Joint(prescribed=drive, axis=first.joint.axis, slide=first.joint.slide,
-                                            slide_axis=first.joint.slide_axis), first.parent, first.attach,
-                          first.attach_displacement, first.attach_rotation), *bodies[1:]], np.zeros(3))
+    tree = Tree([replace(first, joint=Joint(prescribed=drive, axis=first.joint.axis, slide=first.joint.slide,
+                                            slide_axis=first.joint.slide_axis)), *bodies[1:]], np.zeros(3))
     n = tree.n
     q, zero = np.zeros(n), np.zeros(n)
     for j, i in tree.joint_index.items():

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import sympy
 
-from flexcreep.coupling.run import BodyPlan, CreepPhasePlan, RunPlan
+from flexcreep.coupling.run import BodyPlan, CreepPhasePlan, LoadPlan, RunPlan
 from flexcreep.fem.body import BodyModel
 from flexcreep.fem.mesh import LinkGeometry, MeshSpec
 from flexcreep.materials.creep import law_from_fields
@@ -21,6 +21,10 @@ def build(scene: dict) -> RunPlan:
     names = [b["name"] for b in scene["bodies"]]
     bodies = [_body(b, i, scene["parameters"], gravity, names) for i, b in enumerate(scene["bodies"])]
     tree = is_tree(scene)
+    for i, plan in enumerate(bodies):  # the facet groups each mesh must tag: its loads', its children's
+        sites = [(load.at, f"{load.name}.at") for load in plan.loads]
+        sites += [(child.attach, f"{child.name}.attach") for child in bodies if child.parent == i]
+        plan.facet_groups = {at: name for at, name in sites if isinstance(at, (str, int)) and at != "body"}
     for i, (plan, b) in enumerate(zip(bodies, scene["bodies"])):
         if plan.geometric_stiffening:
             plan.stiffening_states = (tree_stiffening_states(bodies, i, gravity) if tree
@@ -88,7 +92,29 @@ def _body(b: dict, index: int, parameters: dict, gravity: np.ndarray, names: lis
                     joint_axis=np.array(joint["axis"], dtype=float),
                     initial_angle=joint["angle0"], initial_rate=joint["rate0"],
                     initial_slide=joint["slide0"], initial_slide_rate=joint["slide_rate0"],
-                    correction_states=correction_states(b["modes"]["corrections"], geometry.dim))
+                    correction_states=correction_states(b["modes"]["corrections"], geometry.dim),
+                    attach=b["attach"], damping=_damping(b["damping"]),
+                    loads=[_load(load, parameters, f"bodies[{index}].loads[{k}]") for k, load in enumerate(b["loads"])])
+
+
+def _damping(d: dict) -> tuple[str, list[float]] | None:
+    for kind in ("ratio", "rayleigh"):
+        if d[kind] is not None:
+            return kind, d[kind]
+    return None
+
+
+def _load(load: dict, parameters: dict, field: str) -> LoadPlan:
+    return LoadPlan(load["at"], _vector_function(load["force"], parameters, f"{field}.force"),
+                    _vector_function(load["moment"], parameters, f"{field}.moment"), load["frame"] == "inertial", field)
+
+
+def _vector_function(texts: list[str] | None, parameters: dict, field: str):
+    """A compiled function of t returning the 3 components of an expression list (None if not given)."""
+    if texts is None:
+        return None
+    components = [_time_function(text, parameters, f"{field}[{c}]") for c, text in enumerate(texts)]
+    return lambda t: np.array([f(t) for f in components], dtype=float)
 
 
 def _free_joint(joint: dict, parameters: dict, index: int) -> Joint:
@@ -192,6 +218,12 @@ def active_terms(bodies: list[BodyPlan], gravity: np.ndarray) -> dict[str, str]:
             terms["geometric stiffening K_σ"] = f"unit states {', '.join(b.stiffening_states)} on {b.name!r}"
         if b.correction_states:
             terms["static correction modes"] = f"unit loads {', '.join(b.correction_states)} on {b.name!r}"
+        if b.damping is not None:
+            terms["structural damping C_s (Eq. 78)"] = f"{b.damping[0]} {b.damping[1]} on {b.name!r}"
+        if b.loads:
+            terms["applied loads (Eqs. 80-83)"] = f"{len(b.loads)} on {b.name!r} and any others"
+        if b.attach != "tip":
+            terms["attachment off the tip-face centre"] = f"{b.name!r} at {b.attach!r} of its parent"
     if np.any(gravity != 0):
         terms["gravity"] = f"g = {gravity.tolist()} m/s²"
     return terms

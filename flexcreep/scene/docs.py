@@ -23,6 +23,9 @@ _KINDS = {
     "strs": "array of strings",
     "table": "table of floats",
     "pairs": "array of [x, y] rows",
+    "site": "string, integer or [x, y, z]",
+    "exprs": "array of 3 strings or floats",
+    "tables": "array of tables",
 }
 
 # Where each TOML table is introduced, keyed by its FIELDS section ("" is the top level).
@@ -42,6 +45,15 @@ _TABLE_INTRO = {
     "bodies[].modes": "The modal reduction of the link's elastic deformation.",
     "bodies[].joint": "The joint between the link and the ground, and its prescribed motion. "
     "Give exactly one of `angle` and `rate`.",
+    "bodies[].damping": "Structural damping of the body's elastic deformation (the paper's [C_s], "
+    "Eq. 78), on its modal rates: give `ratio` or `rayleigh`. The energy it dissipates is the probe "
+    "`<body>_energy_damping`.",
+    "bodies[].loads[]": "Each `[[bodies.loads]]` table (after its `[[bodies]]`) is one applied load, "
+    "a resultant force and moment with the generalized forces of the paper's Eqs. 80–83. On a "
+    "facet group the force is spread as the uniform traction force/area and the moment as a "
+    "uniform surface moment density; `at = \"body\"` spreads the force as a uniform body force "
+    "force/volume. The work the loads of a body do is the probe `<body>_load_work`. Example: "
+    "`[[bodies.loads]]` then `at = \"tip\"`, `force = [0.0, \"-50*sin(3*t)\", 0.0]`.",
     "simulation": "Time integration.",
     "output": "What a run writes besides `summary.json` and the probe series.",
 }
@@ -62,6 +74,8 @@ def _header(table: str) -> str:
         return "Top level"
     if table == "bodies[]":
         return "`[[bodies]]`"
+    if table.endswith("[]"):
+        return f"`[[{table[:-2].replace('bodies[]', 'bodies')}]]`"
     return f"`[{table.replace('bodies[]', 'bodies')}]`"
 
 
@@ -209,7 +223,7 @@ def generate() -> str:
     lines = _intro()
     lines += ["## Fields", ""]
     tables: dict[str, list[schema.Field]] = {}
-    for f in schema.FIELDS:
+    for f in schema.FIELDS + schema.LOAD_FIELDS:
         tables.setdefault(_table_of(f), []).append(f)
     for table, fields in tables.items():
         lines += [f"### {_header(table)}", ""]

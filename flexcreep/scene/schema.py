@@ -28,7 +28,10 @@ class SceneError(ValueError):
 @dataclass(frozen=True)
 class Field:
     path: str  # dotted; "bodies[]." marks a field of each body
-    kind: str  # "float", "int", "str", "bool", "floats", "ints", "strs", "table", "pairs" ([[x, y], ...])
+    # "float", "int", "str", "bool", "floats", "ints", "strs", "table", "pairs" ([[x, y], ...]),
+    # "site" (a facet group name or tag, or a point [x, y, z]), "exprs" (3 expressions of t or
+    # numbers), "tables" (an array of tables, whose fields are listed separately)
+    kind: str
     doc: str
     default: Any = REQUIRED
     choices: tuple = ()
@@ -102,7 +105,16 @@ def nonzero_vector(v):
         return "3 finite components, not all zero"
 
 
+def damping_ratios(v):
+    return None if v and all(math.isfinite(x) and 0 <= x < 1 for x in v) else "at least one ratio, 0 ≤ ζ < 1"
+
+
+def rayleigh_pair(v):
+    return None if len(v) == 2 and all(math.isfinite(x) and x >= 0 for x in v) else "[α, β], both finite and ≥ 0"
+
+
 B = "bodies[]."
+LOAD = B + "loads[]."
 FIELDS: tuple[Field, ...] = (
     Field("name", "str", "Scene name, used in outputs and summary.json.", "scene", bad=(3,)),
     Field("description", "str", "Free text.", ""),
@@ -243,8 +255,27 @@ FIELDS: tuple[Field, ...] = (
           "static response to the creep strain increment at the start of the dynamic phase (the shape "
           "creep adds next; a creep phase's crept shape is always added).", True, bad=(1,)),
     Field(B + "parent", "str", "The body this one hangs from: `ground`, or the name of an earlier "
-          "body, at whose tip (tip-face centre, moving with its deflection and slope) the joint sits.",
+          "body, at whose `attach` point (moving with its deflection and slope) the joint sits.",
           "ground", bad=("nobody",)),
+    Field(B + "attach", "site", "Where on the parent the joint sits (parent frame): `tip` (the "
+          "tip-face centre, with the face's mean deflection and rotation), another facet group "
+          "(`joint`, or a tag number of a mesh file: its centroid and means) or a point [x, y, z] of "
+          "the parent (its deflection and rotation there). Only for a body with a parent.", "tip",
+          bad=("middle", [2.0, 0.0, 0.0], [0.5, 0.0]),
+          allowed="`tip`, `joint`, a facet tag ≥ 1, or [x, y, z] inside the parent"),
+    Field(B + "damping.ratio", "floats", "Structural damping of the elastic deformation: modal "
+          "damping ratios ζ from the lowest mode of the reduced basis on (modes beyond the list, "
+          "e.g. from corrections, take its last entry); C = M V diag(2ζω) Vᵀ M. Rigid motion is "
+          "not damped. At most one of ratio/rayleigh.", None, check=damping_ratios,
+          bad=([-0.01], [], [1.0]), allowed="0 ≤ ζ < 1, at most modes.count entries"),
+    Field(B + "damping.rayleigh", "floats", "Rayleigh structural damping [α, β] of the elastic "
+          "deformation, C = α M + β K (mode k: ζ_k = α/(2ω_k) + β ω_k/2).", None, check=rayleigh_pair,
+          unit="1/s, s", bad=([1e-4], [-1.0, 0.0]), allowed="[α, β], both ≥ 0"),
+    Field(B + "loads", "tables", "Applied loads on the body, an array of tables (`[[bodies.loads]]`, "
+          "fields below): a force and moment at a point, spread uniformly over a facet group "
+          "(a traction) or over the whole body (a body force).", [],
+          bad=("tip", [1.0]),
+          allowed="tables with the fields of `bodies[].loads[]`"),
     Field(B + "joint.type", "str", "Joint to the parent: `revolute` about `axis`.",
           "revolute", choices=("revolute",), bad=("prismatic",)),
     Field(B + "joint.axis", "floats", "Axis of the revolute joint (parent frame at the attachment "
@@ -322,7 +353,23 @@ FIELDS: tuple[Field, ...] = (
     Field("output.xdmf", "bool", "Write XDMF time series per body.", True, bad=("yes",)),
     Field("output.plots", "bool", "Write PNG plots of the probe series.", True, bad=(1,)),
 )
-FIELDS_BY_PATH = {f.path: f for f in FIELDS}
+LOAD_FIELDS: tuple[Field, ...] = (
+    Field(LOAD + "at", "site", "Where the load acts (body frame): a point [x, y, z] of the body, "
+          "a facet group — `tip`, `joint` or a tag number of a mesh file — over which it is spread "
+          "uniformly (a traction), or `body`: spread uniformly over the volume (a body force).",
+          REQUIRED, bad=("top", [0.5, 1.0, 0.0], 0),
+          allowed="[x, y, z] inside the body, `tip`, `joint`, `body` or a facet tag ≥ 1"),
+    Field(LOAD + "force", "exprs", "Resultant force, 3 components, each an expression of t (and "
+          "[parameters]) or a number; a 2-D body takes no z component.", None, unit="N",
+          bad=(["0", "t +", "0"], [0.0, 1.0]), allowed="3 expressions of t or numbers"),
+    Field(LOAD + "moment", "exprs", "Resultant moment about the site, as `force`; a 2-D body "
+          "takes only the z component.", None, unit="N m", bad=(["sin(", "0", "0"],),
+          allowed="3 expressions of t or numbers"),
+    Field(LOAD + "frame", "str", "`body`: the components turn with the body (a follower load); "
+          "`inertial`: they are fixed in space (a dead load).", "body", choices=("body", "inertial"),
+          bad=("world",)),
+)
+FIELDS_BY_PATH = {f.path: f for f in FIELDS + LOAD_FIELDS}
 
 
 def default_scene_path() -> Path:
@@ -509,7 +556,66 @@ def _validate_body(raw, index: int, base: Path, parameters: dict, horizon: float
                          f"need the first ≤ 0 and the last ≥ {horizon:g} s (the longer phase; no extrapolation "
                          "in time)")
     _check_table_ranges(tables, field, body["geometry"], f"{where}.temperature")
+    damping = body["damping"]
+    if damping["ratio"] is not None and damping["rayleigh"] is not None:
+        raise SceneError(f"{where}.damping: give ratio = {damping['ratio']} or rayleigh = "
+                         f"{damping['rayleigh']}, not both")
+    if damping["ratio"] is not None and len(damping["ratio"]) > max(body["modes"]["count"], 1):
+        raise SceneError(f"{where}.damping.ratio = {damping['ratio']} is not allowed: need at most one ratio "
+                         f"per mode ({where}.modes.count = {body['modes']['count']})")
+    body["loads"] = [_validate_load(load, f"{where}.loads[{k}]", body, parameters)
+                     for k, load in enumerate(body["loads"])]
     return body
+
+
+def _validate_load(raw, where: str, body: dict, parameters: dict) -> dict:
+    """One [[bodies.loads]] table: its fields, the site on the body, expressions that parse and,
+    on a 2-D body, no components out of its plane."""
+    from flexcreep.multibody.motion import parse_time_expression
+
+    if not isinstance(raw, dict):
+        raise SceneError(f"{where}: expected a table, got {raw!r}")
+    load = _validate_tree(raw, prefix=LOAD, label=where + ".", fields=LOAD_FIELDS)
+    check_site(load["at"], body, f"{where}.at", allow_body=True)
+    if load["force"] is None and load["moment"] is None:
+        raise SceneError(f"{where}: give a force, a moment or both")
+    planar = body["geometry"]["kind"] == "rectangle"
+    for key, out_of_plane in (("force", (2,)), ("moment", (0, 1))):
+        if load[key] is None:
+            continue
+        for c, text in enumerate(load[key]):
+            try:
+                expr = parse_time_expression(text, parameters, f"{where}.{key}[{c}]")
+            except ValueError as err:
+                raise SceneError(str(err)) from None
+            if planar and c in out_of_plane and expr != 0:
+                raise SceneError(f"{where}.{key}[{c}] = {text!r}: a 2-D body (geometry.kind = 'rectangle') "
+                                 f"takes no {key} component {'xyz'[c]} (out of its plane); use 0")
+    return load
+
+
+def check_site(site, body: dict, name: str, allow_body: bool = False) -> None:
+    """A site on ``body``: a point inside its box (2-D: z = 0), a known facet group or a facet
+    tag (other than the generated 1 = joint, 2 = tip only with a mesh file)."""
+    from flexcreep.fem.mesh import FACET_NAMES
+
+    g = body["geometry"]
+    if isinstance(site, list):
+        half = (g["height"] / 2, g["thickness"] / 2 if g["kind"] == "box" else 0.0)
+        tol = 1e-9 * g["length"]
+        inside = (len(site) == 3 and -tol <= site[0] <= g["length"] + tol and abs(site[1]) <= half[0] + tol
+                  and abs(site[2]) <= half[1] + tol)
+        if not inside:
+            raise SceneError(f"{name} = {site!r} is not allowed: need [x, y, z] inside the body, 0 ≤ x ≤ "
+                             f"{g['length']}, |y| ≤ {half[0]}, |z| ≤ {half[1]}")
+        return
+    names = [*FACET_NAMES, *(["body"] if allow_body else [])]
+    if isinstance(site, str) and site not in names or isinstance(site, int) and site < 1:
+        raise SceneError(f"{name} = {site!r} is not allowed: need one of {', '.join(map(repr, names))}, a facet "
+                         "tag ≥ 1 of a mesh file or a point [x, y, z]")
+    if isinstance(site, int) and site not in FACET_NAMES.values() and body["mesh"]["file"] is None:
+        raise SceneError(f"{name} = {site!r}: a generated mesh tags only the facet groups "
+                         f"{dict(FACET_NAMES)}; give mesh.file for other tags")
 
 
 def property_tables(material: dict, where: str):
@@ -555,8 +661,10 @@ def is_tree(scene: dict) -> bool:
     bodies = scene["bodies"]
     joint = bodies[0]["joint"]
     x, y, z = joint["axis"]
+    damping = bodies[0]["damping"]
     return (len(bodies) > 1 or (joint["angle"] is None and joint["rate"] is None) or joint["translation"] is not None
-            or joint["slide_free"] or x != 0 or y != 0 or z < 0)
+            or joint["slide_free"] or x != 0 or y != 0 or z < 0 or bool(bodies[0]["loads"])
+            or damping["ratio"] is not None or damping["rayleigh"] is not None)
 
 
 def _validate_topology(scene: dict) -> None:
@@ -567,6 +675,24 @@ def _validate_topology(scene: dict) -> None:
         if body["parent"] != "ground" and body["parent"] not in names:
             raise SceneError(f"bodies[{i}].parent = {body['parent']!r} is not allowed: need 'ground' or the name "
                              f"of an earlier body ({', '.join(names) or 'none yet'})")
+        if body["parent"] == "ground":
+            if body["attach"] != "tip":
+                raise SceneError(f"bodies[{i}].attach = {body['attach']!r}: a body on the ground has no parent to "
+                                 "attach to (its joint sits at the inertial origin, moved by joint.translation)")
+        else:
+            parent = scene["bodies"][names.index(body["parent"])]
+            check_site(body["attach"], parent, f"bodies[{i}].attach")
+            if body["attach"] != "tip" and parent["geometric_stiffening"]:
+                raise SceneError(f"bodies[{i}].attach = {body['attach']!r} with geometric_stiffening on its parent "
+                                 f"{body['parent']!r}: the parent's K_σ takes its children's loads at its tip-face "
+                                 "centre; attach at 'tip' or turn the parent's stiffening off")
+        if body["loads"] and body["geometric_stiffening"]:
+            raise SceneError(f"bodies[{i}].loads with bodies[{i}].geometric_stiffening = true: the geometric "
+                             "stiffness of applied loads is not available in this version")
+        if (body["damping"]["ratio"] is not None or body["damping"]["rayleigh"] is not None) and \
+                body["modes"]["count"] == 0:
+            raise SceneError(f"bodies[{i}].damping with bodies[{i}].modes.count = 0: a rigid body has no "
+                             "deformation to damp")
         names.append(body["name"])
     if not is_tree(scene):
         return
@@ -638,10 +764,10 @@ def temperature_field(t: dict, name: str):
     return TemperatureField(kind=t["kind"], gradient=tuple(t["gradient"]), expression=t["expression"], **common)
 
 
-def _validate_tree(raw: dict, prefix: str, label: str | None = None) -> dict:
-    """Validate the fields under ``prefix`` (excluding bodies at the top level)."""
+def _validate_tree(raw: dict, prefix: str, label: str | None = None, fields=FIELDS) -> dict:
+    """Validate the ``fields`` under ``prefix`` (excluding bodies at the top level)."""
     label = prefix if label is None else label
-    fields = [f for f in FIELDS if f.path.startswith(prefix) and (prefix or not f.path.startswith(B))]
+    fields = [f for f in fields if f.path.startswith(prefix) and (prefix or not f.path.startswith(B))]
     known_sections = {f.section[len(prefix):] for f in fields if f.section[len(prefix):]}
     known_keys = {f.path[len(prefix):] for f in fields}
     out: dict = {}
@@ -696,6 +822,22 @@ def _check(f: Field, value, name: str):
     elif f.kind == "strs":
         if not isinstance(value, list) or not all(isinstance(x, str) for x in value):
             fail("a list of strings")
+    elif f.kind == "site":
+        number = (int, float)
+        if isinstance(value, list):
+            if not all(isinstance(x, number) and not isinstance(x, bool) and math.isfinite(x) for x in value):
+                fail("a point [x, y, z] of finite numbers")
+            value = [float(x) for x in value]
+        elif isinstance(value, bool) or not isinstance(value, (str, int)):
+            fail("a facet group name or tag, or a point [x, y, z]")
+    elif f.kind == "exprs":
+        if not isinstance(value, list) or len(value) != 3 or not all(
+                isinstance(x, (str, int, float)) and not isinstance(x, bool) for x in value):
+            fail("3 components, each an expression of t (a string) or a number")
+        value = [x if isinstance(x, str) else repr(float(x)) for x in value]
+    elif f.kind == "tables":
+        if not isinstance(value, list) or not all(isinstance(x, dict) for x in value):
+            fail("an array of tables")
     elif f.kind == "pairs":
         if not isinstance(value, list) or not all(
             isinstance(row, list) and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in row)

@@ -1,0 +1,86 @@
+"""Structural damping and applied loads of a modal body: the paper's [C_s] (Eq. 78) and the
+generalized forces of surface tractions, surface moments and body forces (Eqs. 80–83).
+
+A load acts at a ``LoadSite`` of a body: a reference point X_P (body frame) and the maps Φ_P,
+Ψ_P (3, n) of the modal coordinates to the displacement and the small rotation there. The
+site moves with the body, X_P + Φ_P η, and turns at ω + Ψ_P η̇, so a force f and moment m
+there have the power f·(v_O + ω × (X_P + Φ_P η) + Φ_P η̇) + m·(ω + Ψ_P η̇): on the body's
+(a_O, α, η̈) rows the generalized force is (f, (X_P + Φ_P η) × f + m, Φ_Pᵀ f + Ψ_Pᵀ m).
+A uniform traction t on a facet set acts as its resultant A t at the facet centroid with the
+facet means of Φ and ½ curl Φ (exact: ∫Φᵀ t dA = A Φ̄ᵀ t), a uniform surface moment density
+likewise, and a uniform body force b as the resultant V b at the body's centroid with its
+volume means. Pure numpy: the fem layer computes the sites once.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from flexcreep.multibody.reduced_body import ReducedBody
+
+
+@dataclass
+class LoadSite:
+    """Where a load acts: ``point`` X_P (3,), ``displacement`` Φ_P and ``rotation`` Ψ_P (3, n)
+    (body frame; for a facet set or the whole body: the centroid and the mean maps)."""
+
+    point: np.ndarray
+    displacement: np.ndarray
+    rotation: np.ndarray
+
+
+@dataclass
+class AppliedLoad:
+    """A resultant force [N] and moment [N m] at ``site``, functions of t returning 3
+    components (or None; on a facet set or the whole body they stand for the uniform traction
+    or body force with these resultants). ``inertial``: components in the inertial frame (a
+    dead load), else in the body frame (it turns with the body)."""
+
+    site: LoadSite
+    force: Callable[[float], np.ndarray] | None = None
+    moment: Callable[[float], np.ndarray] | None = None
+    inertial: bool = False
+    name: str = "load"
+
+    def resultants(self, t: float, rotation: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Force and moment at t in the body frame [N, N m] (``rotation``: body -> inertial)."""
+        f = np.zeros(3) if self.force is None else np.asarray(self.force(t), dtype=float)
+        m = np.zeros(3) if self.moment is None else np.asarray(self.moment(t), dtype=float)
+        if self.inertial:
+            f, m = rotation.T @ f, rotation.T @ m
+        if not (np.all(np.isfinite(f)) and np.all(np.isfinite(m))):
+            raise FloatingPointError(f"{self.name}: the applied force {f.tolist()} or moment {m.tolist()} "
+                                     f"at t = {t:g} s is not finite")
+        return f, m
+
+
+def modal_damping(body: ReducedBody, ratios) -> np.ndarray:
+    """C_d = M V diag(2 ζ_k ω_k) Vᵀ M of damping ratios ζ_k: V the M-normalised eigenvectors of
+    the reduced (K, M) with frequencies ω_k ascending, so each reduced mode decays at its ratio.
+    ``ratios``: ζ_1, ζ_2, ... from the lowest mode on; modes beyond the list (e.g. those the
+    correction vectors add) take its last entry."""
+    ratios = np.asarray(ratios, dtype=float).ravel()
+    n = body.n_modes
+    if not 1 <= ratios.size <= n or not np.all(np.isfinite(ratios)) or np.any(ratios < 0):
+        raise ValueError(f"body {body.name!r}: damping ratios {ratios.tolist()} are not allowed: need 1 to "
+                         f"{n} finite ratios ≥ 0 (one per mode from the lowest)")
+    ratios = np.concatenate([ratios, np.full(n - ratios.size, ratios[-1])])
+    M = body.M
+    L = np.linalg.cholesky(M)
+    lam, W = np.linalg.eigh(np.linalg.solve(L, np.linalg.solve(L, body.K).T))  # L⁻¹ K L⁻ᵀ
+    V = np.linalg.solve(L.T, W)  # Vᵀ M V = I
+    omega = np.sqrt(np.maximum(lam, 0.0))
+    MV = M @ V
+    return MV @ np.diag(2.0 * ratios * omega) @ MV.T
+
+
+def rayleigh_damping(body: ReducedBody, alpha: float, beta: float) -> np.ndarray:
+    """C_d = α M + β K on the modal coordinates [α: 1/s, β: s]: mode k decays at the ratio
+    ζ_k = α/(2ω_k) + β ω_k/2."""
+    if not (np.isfinite(alpha) and np.isfinite(beta) and alpha >= 0 and beta >= 0):
+        raise ValueError(f"body {body.name!r}: Rayleigh coefficients [{alpha}, {beta}] are not allowed: "
+                         "need finite α ≥ 0 and β ≥ 0")
+    return alpha * body.M + beta * body.K
