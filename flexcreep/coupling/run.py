@@ -30,7 +30,7 @@ from flexcreep.io.xdmf import BodyXDMF
 from flexcreep.materials.creep import CreepLaw
 from flexcreep.materials.thermal import TemperatureField
 from flexcreep.multibody.integrators import GeneralizedAlpha, State
-from flexcreep.multibody.loads import AppliedLoad, modal_damping, rayleigh_damping
+from flexcreep.multibody.loads import AppliedLoad, load_work, modal_damping, rayleigh_damping
 from flexcreep.multibody.motion import PrescribedAngle
 from flexcreep.multibody.system import SwingingLink
 from flexcreep.multibody.tree import FreeSlide, Joint, Tree, TreeBody, spinning_eigenvalues
@@ -399,14 +399,17 @@ def _run_tree(plan: RunPlan, out: Path, comm: MPI.Comm, progress: bool, timer: T
     series = ProbeSeries(columns + [f"energy_{e}" for e in energies] + ["energy_total"]
                          + [f"{names[j]}_energy_damping" for j in damped] + [f"{names[j]}_load_work" for j in loaded])
     work = np.zeros(len(damped) + len(loaded))
-    last_power = []  # (t, powers) of the last recorded step: the trapezoidal rule over the steps
+    last = []  # q, the damping forces and the load states of the last recorded step
 
     def accumulate(s: State, kin) -> np.ndarray:
-        dissipated, loads = tree.dissipation_powers(s.v), tree.load_powers(s.t, s.q, s.v, kin)
-        power = np.array([dissipated[j] for j in damped] + [loads[j] for j in loaded])
-        if last_power:
-            work[:] += 0.5 * (power + last_power[1]) * (s.t - last_power[0])
-        last_power[:] = s.t, power
+        """Dissipated energy, ½(F_n + F_n+1)·(q_n+1 − q_n) per step (exactly what the
+        trapezoidal rule, ρ∞ = 1, takes out of a linear system), and the loads' work (load_work)."""
+        damping, loads = tree.damping_forces(s.v), tree.load_states(s.t, s.q, s.v, kin)
+        if last:
+            q, damping_before, loads_before = last
+            work[: len(damped)] += [0.5 * (damping[j] + damping_before[j]) @ (s.q - q) for j in damped]
+            work[len(damped):] += [load_work(loads_before[j], loads[j]) for j in loaded]
+        last[:] = s.q, damping, loads
         return work
 
     def record(s: State):

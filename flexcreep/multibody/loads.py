@@ -57,6 +57,38 @@ class AppliedLoad:
         return f, m
 
 
+@dataclass
+class LoadState:
+    """A load at one instant, inertial: force f, moment m, the site's position r_P, the body
+    rotation A and the site's small rotation Ψ_P η (body frame)."""
+
+    force: np.ndarray
+    moment: np.ndarray
+    position: np.ndarray
+    rotation: np.ndarray
+    turn: np.ndarray
+
+
+def load_work(before: list[LoadState], after: list[LoadState]) -> float:
+    """The work of loads over a step [J], second order: ½(f₀ + f₁)·(r₁ − r₀) (the force's
+    power f·ṙ_P exactly integrated along the site's path but for f) plus ½(m₀ + m₁)·Δφ, Δφ the
+    rotation vector of A₁A₀ᵀ and ½(A₀ + A₁) Δ(Ψ_P η) of the site's turn (its rate ω + Ψ_P η̇)."""
+    work = 0.0
+    for a, b in zip(before, after):
+        work += 0.5 * (a.force + b.force) @ (b.position - a.position)
+        turn = rotation_vector(b.rotation @ a.rotation.T) + 0.5 * (a.rotation + b.rotation) @ (b.turn - a.turn)
+        work += 0.5 * (a.moment + b.moment) @ turn
+    return float(work)
+
+
+def rotation_vector(R: np.ndarray) -> np.ndarray:
+    """φ with R = exp(φ̃) for a rotation by less than π (the log map)."""
+    axis = 0.5 * np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])  # sin φ · unit axis
+    sine = np.linalg.norm(axis)
+    angle = np.arctan2(sine, 0.5 * (np.trace(R) - 1.0))
+    return axis * (angle / sine if sine > 1e-12 else 1.0 + angle * angle / 6.0)
+
+
 def modal_damping(body: ReducedBody, ratios) -> np.ndarray:
     """C_d = M V diag(2 ζ_k ω_k) Vᵀ M of damping ratios ζ_k: V the M-normalised eigenvectors of
     the reduced (K, M) with frequencies ω_k ascending, so each reduced mode decays at its ratio.

@@ -47,7 +47,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from flexcreep.multibody.floating_frame import FrameMotion, JointLoads, ModalBodyTerms, skew
-from flexcreep.multibody.loads import AppliedLoad
+from flexcreep.multibody.loads import AppliedLoad, LoadState
 from flexcreep.multibody.motion import PrescribedAngle
 from flexcreep.multibody.reduced_body import ReducedBody
 from flexcreep.multibody.system import quadratic_eigenvalues
@@ -416,27 +416,31 @@ class Tree:
             own.append(loads)
         return self.subtree_loads(t, q, u, kin, own)[0]
 
-    def dissipation_powers(self, u) -> dict[int, float]:
-        """Per damped body, the power η̇ᵀ C_d η̇ its structural damping dissipates [W]."""
-        return {j: float(u[self._modal_slice[j]] @ C @ u[self._modal_slice[j]]) for j, C in self.damping.items()}
-
-    def load_powers(self, t, q, u, kin=None) -> dict[int, float]:
-        """Per loaded body, the power of its applied loads [W]: f·(v_O + ω × (X_P + Φ_P η) + Φ_P η̇)
-        + m·(ω + Ψ_P η̇) summed over its loads (body frame); uᵀ of their generalized forces."""
-        kin = self.kinematics(t, q, u) if kin is None else kin
-        powers = {}
-        for j in self.loaded:
+    def damping_forces(self, u) -> dict[int, np.ndarray]:
+        """Per damped body, the generalized force C_d η̇ of its structural damping on u (n,): its
+        power uᵀ(C_d η̇) is what the damping dissipates [W]."""
+        forces = {}
+        for j, C in self.damping.items():
             idx = self._modal_slice[j]
-            A = kin[j]["A"]
-            v_O, omega, eta, deta = A.T @ kin[j]["vR"], A.T @ kin[j]["omega"], q[idx], u[idx]
-            power = 0.0
+            forces[j] = np.zeros(self.n)
+            forces[j][idx] = C @ u[idx]
+        return forces
+
+    def load_states(self, t, q, u, kin=None) -> dict[int, list[LoadState]]:
+        """Per loaded body, each load's force, moment and site motion at (t, q) (inertial, see
+        multibody.loads.load_work)."""
+        kin = self.kinematics(t, q, u) if kin is None else kin
+        states = {}
+        for j in self.loaded:
+            k, eta = kin[j], q[self._modal_slice[j]]
+            A = k["A"]
+            states[j] = []
             for load in self.bodies[j].loads:
                 f, m = load.resultants(t, A)
                 s = load.site
-                power += f @ (v_O + cross(omega, s.point + s.displacement @ eta) + s.displacement @ deta)
-                power += m @ (omega + s.rotation @ deta)
-            powers[j] = float(power)
-        return powers
+                states[j].append(LoadState(A @ f, A @ m, k["R"] + A @ (s.point + s.displacement @ eta), A,
+                                           s.rotation @ eta))
+        return states
 
     @staticmethod
     def _frame(k, udot) -> FrameMotion:
