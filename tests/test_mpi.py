@@ -16,6 +16,7 @@ from probe_compare import probe_deviation
 from flexcreep.io.probes import read_csv
 
 ROOT = Path(__file__).parents[1]
+DEMO_LOADED = ROOT / "demos" / "loaded_arm.toml"
 SHORT = ["--set", "simulation.t_end=0.05", "--set", "output.every=100"]
 pytestmark = pytest.mark.skipif(shutil.which("mpirun") is None, reason="mpirun not installed")
 
@@ -135,4 +136,19 @@ def test_two_ranks_give_the_serial_dynamic_creep(tmp_path):
     deviation = probe_deviation(header, serial, parallel)
     print(deviation)
     assert "creep_p_max" in header and serial[-1, header.index("creep_p_max")] > 0
+    assert max(deviation.values()) < 1e-8
+
+
+def test_two_ranks_give_the_serial_loaded_arm(tmp_path):
+    """demos/loaded_arm.toml, first 0.05 s: damping, follower and dead tip loads and an elbow on
+    the upper arm's top edge at a mesh vertex (its point maps averaged over the cells that hold
+    it, on whichever rank owns them): every probe column, the dissipated energies and the load
+    work included, on 2 ranks equals the serial one to 1e-8 of its peak."""
+    args = [str(DEMO_LOADED), "--quiet", "--set", "simulation.t_end=0.05", "--set", "output.plots=false",
+            "--set", "output.xdmf=false"]
+    serial_and_two_ranks(tmp_path, args)
+    header, serial, parallel = both_series(tmp_path)
+    assert {"upper_arm_energy_damping", "forearm_energy_damping", "forearm_load_work"} <= set(header)
+    deviation = probe_deviation(header, serial, parallel)
+    print(deviation)
     assert max(deviation.values()) < 1e-8

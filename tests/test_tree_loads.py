@@ -16,6 +16,7 @@ import ufl
 from bodies import make_body
 from dolfinx import fem, mesh
 from mpi4py import MPI
+from references.beams import euler_bernoulli_cantilever_roots
 from scipy.integrate import solve_ivp
 from scipy.signal import find_peaks
 
@@ -154,7 +155,7 @@ def test_point_maps_follow_the_first_cantilever_mode():
     (β L = 1.8751) within 1 % (measured 0.14 % and 0.18 %: shear and the finite height)."""
     body = make_body(L, L / 20, TH, divisions=(80, 4), comm=MPI.COMM_WORLD)
     body.reduce(1)
-    bl = 1.8751040687
+    bl = float(euler_bernoulli_cantilever_roots(1)[0])
     sigma = (math.cosh(bl) + math.cos(bl)) / (math.sinh(bl) + math.sin(bl))
 
     def shape(x):

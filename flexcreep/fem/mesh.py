@@ -26,8 +26,6 @@ from pathlib import Path
 
 from mpi4py import MPI
 
-from flexcreep.fem import _compat
-
 CELL_TAG = 1
 JOINT_TAG = 1
 TIP_TAG = 2
@@ -90,6 +88,8 @@ def msh_path(geometry: LinkGeometry, spec: MeshSpec) -> Path:
 
 def link_mesh(geometry: LinkGeometry, spec: MeshSpec, comm: MPI.Comm = MPI.COMM_WORLD) -> LinkMesh:
     """Generate (on rank 0, unless cached) and read the link mesh on ``comm``."""
+    from flexcreep.fem import _compat  # dolfinx: not needed for the tags above (scene validation)
+
     path = msh_path(geometry, spec)
     if comm.rank == 0 and not path.exists():
         if spec.file is not None:
