@@ -51,15 +51,14 @@ messages name the field, the value and the allowed range, e.g.
 
 from __future__ import annotations
 
-import ast
-import io
 import math
-import tokenize
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+
+from flexcreep.expressions import array_function, check_parameters, parse, symbol
 
 __all__ = [
     "GAS_CONSTANT",
@@ -603,113 +602,7 @@ class BaileyNortonStrain(CreepLaw):
 
 
 # ---------------------------------------------------------------- user expression
-_FUNCTIONS = ("sin", "cos", "exp", "log", "sqrt", "tanh", "sinh", "cosh", "Abs", "Min", "Max")
 _VARIABLES = ("sigma", "p", "t", "T")
-
-
-def _xor_to_pow(text: str) -> str:
-    """Read ``^`` as ``**`` at the token level (so it keeps the precedence of ``**``)."""
-    starts = [0]
-    for line in text.splitlines(keepends=True):
-        starts.append(starts[-1] + len(line))
-    offsets = [
-        starts[tok.start[0] - 1] + tok.start[1]
-        for tok in tokenize.generate_tokens(io.StringIO(text).readline)
-        if tok.type == tokenize.OP and tok.string == "^"
-    ]
-    for off in reversed(offsets):
-        text = text[:off] + "**" + text[off + 1 :]
-    return text
-
-
-def _to_sympy(text: str, symbols: Mapping[str, Any], prefix: str):
-    """Translate ``text`` to a sympy expression through a whitelist of AST nodes."""
-    import sympy
-
-    funcs = {name: getattr(sympy, name) for name in _FUNCTIONS}
-    try:
-        source = _xor_to_pow(text.strip())
-        tree = ast.parse(source, mode="eval")
-    except (SyntaxError, tokenize.TokenError) as exc:
-        raise ValueError(
-            f"{prefix}.expression = {text!r} is not allowed: not a valid expression "
-            f"({getattr(exc, 'msg', None) or exc.args[0]})"
-        ) from None
-
-    unknown: list[str] = []
-    for node in ast.walk(tree):
-        if isinstance(node, ast.Name) and node.id not in symbols and node.id not in funcs:
-            if node.id not in unknown:
-                unknown.append(node.id)
-    if unknown:
-        allowed = ", ".join(list(symbols) + list(funcs))
-        raise ValueError(
-            f"{prefix}.expression = {text!r} is not allowed: unknown name(s) "
-            f"{', '.join(repr(u) for u in unknown)}; allowed names are {allowed}"
-        )
-
-    binops = {
-        ast.Add: lambda a, b: a + b,
-        ast.Sub: lambda a, b: a - b,
-        ast.Mult: lambda a, b: a * b,
-        ast.Div: lambda a, b: a / b,
-        ast.Pow: lambda a, b: a**b,
-    }
-
-    def bad(node: ast.AST, what: str) -> ValueError:
-        seg = ast.get_source_segment(source, node) or type(node).__name__
-        return ValueError(f"{prefix}.expression = {text!r} is not allowed: {what} {seg!r}")
-
-    def conv(node: ast.AST):
-        if isinstance(node, ast.Expression):
-            return conv(node.body)
-        if isinstance(node, ast.Constant):
-            v = node.value
-            if isinstance(v, bool) or not isinstance(v, (int, float)):
-                raise bad(node, "only real numbers are allowed as constants, not")
-            return sympy.Integer(v) if isinstance(v, int) else sympy.Float(v)
-        if isinstance(node, ast.Name):
-            if node.id in symbols:
-                return symbols[node.id]
-            raise bad(node, "a function name needs arguments:")
-        if isinstance(node, ast.BinOp) and type(node.op) in binops:
-            return binops[type(node.op)](conv(node.left), conv(node.right))
-        if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd)):
-            v = conv(node.operand)
-            return -v if isinstance(node.op, ast.USub) else v
-        if isinstance(node, ast.Call):
-            if not (isinstance(node.func, ast.Name) and node.func.id in funcs):
-                raise bad(node, "unsupported call")
-            if node.keywords:
-                raise bad(node, "keyword arguments are not allowed in")
-            nargs = len(node.args)
-            name = node.func.id
-            variadic = name in ("Min", "Max")
-            if (variadic and nargs < 1) or (not variadic and nargs != 1):
-                raise bad(node, "wrong number of arguments in")
-            return funcs[name](*[conv(a) for a in node.args])
-        raise bad(node, "unsupported syntax")
-
-    return conv(tree)
-
-
-def _lambdify(args, expr) -> Callable:
-    """``sympy.lambdify`` to numpy, with element-wise ``Min``/``Max``.
-
-    (numpy's printer maps ``Min``/``Max`` to ``amin``/``amax`` of a tuple, which fails when
-    scalars and arrays are mixed; we route them to ``numpy.minimum``/``maximum``.)
-    """
-    import functools
-
-    import sympy
-
-    vmin, vmax = sympy.Function("_elementwise_min"), sympy.Function("_elementwise_max")
-    expr = expr.replace(sympy.Min, lambda *a: vmin(*a)).replace(sympy.Max, lambda *a: vmax(*a))
-    table = {
-        "_elementwise_min": lambda *a: functools.reduce(np.minimum, a),
-        "_elementwise_max": lambda *a: functools.reduce(np.maximum, a),
-    }
-    return sympy.lambdify(args, expr, modules=[table, "numpy"])
 
 
 @dataclass(frozen=True)
@@ -721,10 +614,10 @@ class RateExpression(CreepLaw):
     text:
         Expression in the variables ``sigma`` (von Mises stress, Pa), ``p`` (equivalent
         creep strain, -), ``t`` (time since the start of creep, s), ``T`` (temperature,
-        K) and the names in ``parameters``; numbers; ``+ - * / **`` (``^`` is read as
-        ``**``); and the functions ``sin cos exp log sqrt tanh sinh cosh Abs Min Max``.
-        Nothing else is accepted (no attributes, indexing, other functions): unknown
-        names raise ``ValueError`` naming them.  Example: ``"A * sigma**n * exp(-p/p_s)"``.
+        K) and the names in ``parameters``, in the grammar of every scene expression
+        (``flexcreep.expressions``: numbers, ``+ - * / **``, ``^`` read as ``**``, its
+        functions). Nothing else is accepted (no attributes, indexing, other functions):
+        unknown names raise ``ValueError`` naming them.  Example: ``"A * sigma**n * exp(-p/p_s)"``.
     parameters:
         Mapping of parameter names (identifiers other than the variables and function
         names) to finite real values; substituted before differentiation.
@@ -741,45 +634,19 @@ class RateExpression(CreepLaw):
         import sympy
 
         pre = self.name
-        if not isinstance(self.text, str) or not self.text.strip():
-            raise ValueError(f"{pre}.expression = {self.text!r} is not allowed: need a non-empty string")
         if not isinstance(self.parameters, Mapping):
             raise ValueError(
                 f"{pre}.parameters = {self.parameters!r} is not allowed: "
                 "need a mapping name -> value"
             )
-        params: dict[str, float] = {}
-        for key, val in self.parameters.items():
-            if not (isinstance(key, str) and key.isidentifier()):
-                raise ValueError(
-                    f"{pre}.parameters key {key!r} is not allowed: need an identifier"
-                )
-            if key in _VARIABLES or key in _FUNCTIONS:
-                raise ValueError(
-                    f"{pre}.parameters key {key!r} is not allowed: it is a reserved name "
-                    f"(variables {', '.join(_VARIABLES)}; functions {', '.join(_FUNCTIONS)})"
-                )
-            v = _real(f"{pre}.parameters[{key!r}]", val)
-            if not math.isfinite(v):
-                raise ValueError(
-                    f"{pre}.parameters[{key!r}] = {v!r} is not allowed: need a finite real number"
-                )
-            params[key] = v
+        params = check_parameters(self.parameters, _VARIABLES, f"{pre}.parameters")
         object.__setattr__(self, "parameters", params)
-
-        syms = {name: sympy.Symbol(name, real=True) for name in _VARIABLES}
-        table: dict[str, Any] = dict(syms)
-        table.update({k: sympy.Symbol(k, real=True) for k in params})
-        expr = _to_sympy(self.text, table, pre)
-        expr = expr.subs({table[k]: sympy.Float(v) for k, v in params.items()})
-        s, p, t, T = (syms[v] for v in _VARIABLES)
-        args = (s, p, t, T)
-        d_s = sympy.diff(expr, s)
-        d_p = sympy.diff(expr, p)
+        expr = parse(self.text, f"{pre}.expression", _VARIABLES, params)
+        s, p, t, T = (symbol(v) for v in _VARIABLES)
         object.__setattr__(self, "_expr", expr)
         object.__setattr__(self, "_uses_T", T in expr.free_symbols)
-        for attr, e in (("_f", expr), ("_fs", d_s), ("_fp", d_p)):
-            object.__setattr__(self, attr, _lambdify(args, e))
+        for attr, e in (("_f", expr), ("_fs", sympy.diff(expr, s)), ("_fp", sympy.diff(expr, p))):
+            object.__setattr__(self, attr, array_function(e, _VARIABLES))
 
     @property
     def expression(self):

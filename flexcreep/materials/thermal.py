@@ -24,13 +24,12 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-import sympy
-from sympy.parsing.sympy_parser import parse_expr, standard_transformations
 
-_FUNCTIONS = ("sin", "cos", "exp", "log", "sqrt", "tanh", "Abs", "Min", "Max", "pi")
+from flexcreep.expressions import array_function, finite_values, parse, symbol
+
 KINDS = ("uniform", "linear", "expression", "samples")
 _MIN_ROWS = 2  # a table needs at least this many (T, value) rows
-_SYMBOLS = {name: sympy.Symbol(name, real=True) for name in ("x", "y", "z", "t")}
+_VARIABLES = ("x", "y", "z", "t")
 
 
 def normal_eigenstrain(model: str, nu: float, value: np.ndarray) -> np.ndarray:
@@ -84,7 +83,7 @@ class TemperatureField:
             return len(self.samples) == 1
         if self.kind != "expression":
             return True
-        return _SYMBOLS["t"] not in self._compiled[0].free_symbols
+        return symbol("t") not in self._compiled[0].free_symbols
 
     def __call__(self, X: np.ndarray, t: float = 0.0) -> np.ndarray:
         """T at points X (N, d) and time t."""
@@ -97,7 +96,9 @@ class TemperatureField:
             return self._compiled(X, t)
         _, fn = self._compiled
         coords = [X[:, i] if i < X.shape[1] else np.zeros(X.shape[0]) for i in range(3)]
-        return np.broadcast_to(np.asarray(fn(*coords, t), dtype=float), (X.shape[0],)).copy()
+        with np.errstate(all="ignore"):
+            T = np.broadcast_to(np.asarray(fn(*coords, t), dtype=float), (X.shape[0],)).copy()
+        return finite_values(T, f"{self.name}.expression", self.expression, f"t = {t:g} s")
 
 
 def _series(samples, times, name):
@@ -149,20 +150,8 @@ def _sampled(samples, field_name):
 
 
 def _compile(text, field_name):
-    if not isinstance(text, str) or not text.strip():
-        raise ValueError(f"{field_name} = {text!r} is not allowed: need an expression of x, y, z, t")
-    namespace = {"Integer": sympy.Integer, "Float": sympy.Float, "Rational": sympy.Rational,
-                 "Symbol": sympy.Symbol}
-    local = {**{n: getattr(sympy, n) for n in _FUNCTIONS}, **_SYMBOLS}
-    try:
-        expr = parse_expr(text, local_dict=local, global_dict=namespace, transformations=standard_transformations)
-    except Exception as err:
-        raise ValueError(f"{field_name} = {text!r} is not a valid expression: {err}") from None
-    unknown = {str(s) for s in getattr(expr, "free_symbols", ())} - set(_SYMBOLS)
-    if unknown:
-        raise ValueError(f"{field_name} = {text!r} uses unknown names {sorted(unknown)}: allowed are "
-                         f"x, y, z, t and {', '.join(_FUNCTIONS)}")
-    return expr, sympy.lambdify([_SYMBOLS[n] for n in "xyzt"], expr, modules="numpy")
+    expr = parse(text, field_name, _VARIABLES)
+    return expr, array_function(expr, _VARIABLES)
 
 
 class TemperatureOutOfRange(ValueError, ArithmeticError):

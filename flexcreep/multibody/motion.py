@@ -7,43 +7,25 @@ plain Python functions of a float (cheap enough for the time loop).
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import sympy
-from sympy.parsing.sympy_parser import parse_expr, standard_transformations
 
-_t = sympy.Symbol("t", real=True)
-#: Functions a motion expression may use (besides + - * / ** and numbers).
-ALLOWED_FUNCTIONS = ("sin", "cos", "tan", "exp", "log", "sqrt", "tanh", "atan", "Piecewise", "Min", "Max", "pi")
+from flexcreep.expressions import parse, scalar_function, symbol
+
+_t = symbol("t")
 
 
 def parse_time_expression(text: str, parameters: dict[str, float], field: str) -> sympy.Expr:
-    """Parse ``text`` as an expression of t and the named parameters; errors name ``field``."""
-    names = {name: getattr(sympy, name) for name in ALLOWED_FUNCTIONS}
-    symbols = {name: sympy.Symbol(name, real=True) for name in parameters}
-    try:
-        # Only numbers, symbols and the allowed functions exist in the namespace: any other
-        # name (E, I, S, ...) becomes a plain symbol and is reported as unknown below.
-        namespace = {"Integer": sympy.Integer, "Float": sympy.Float, "Rational": sympy.Rational,
-                     "Symbol": sympy.Symbol}
-        expr = parse_expr(text, local_dict={**names, **symbols, "t": _t}, global_dict=namespace,
-                          transformations=standard_transformations)
-    except Exception as err:  # sympy raises many kinds; the user needs the field and the text
-        raise ValueError(f"{field} = {text!r} is not a valid expression: {err}") from None
-    if not isinstance(expr, sympy.Expr):
-        raise ValueError(f"{field} = {text!r} is not an expression of t")
-    unknown = {str(s) for s in expr.free_symbols} - {"t"} - set(parameters)
-    if unknown:
-        raise ValueError(
-            f"{field} = {text!r} uses unknown names {sorted(unknown)}: allowed are t, the scene's "
-            f"[parameters] {sorted(parameters)} and {', '.join(ALLOWED_FUNCTIONS)}"
-        )
-    expr = expr.subs({symbols[k]: v for k, v in parameters.items()})
-    if expr.free_symbols - {_t}:
-        raise ValueError(f"{field} = {text!r} does not reduce to a function of t")
-    return expr
+    """Parse ``text`` as an expression of t and the named parameters (flexcreep.expressions);
+    errors name ``field``."""
+    return parse(text, field, ["t"], parameters)
+
+
+def time_function(text: str, parameters: dict[str, float], field: str) -> Callable[[float], float]:
+    """``text`` compiled to a checked function of t [s] (ExpressionDomainError off its domain)."""
+    return scalar_function(parse_time_expression(text, parameters, field), ["t"], field, text)
 
 
 @dataclass(frozen=True)
@@ -78,12 +60,13 @@ class PrescribedAngle:
                 raise ValueError(f"{field}.rate = {rate!r} has no closed-form integral: give 'angle' instead")
         theta = sympy.simplify(theta)
         derivatives = [theta, sympy.diff(theta, _t), sympy.diff(theta, _t, 2)]
-        compiled = [sympy.lambdify(_t, expr, modules="math") for expr in derivatives]
-        for expr, fn in zip(derivatives, compiled):
+        given = f"{field}.{'angle' if angle is not None else 'rate'}"
+        text = angle if angle is not None else rate
+        compiled = [scalar_function(expr, ["t"], f"{given} (its {name})", text)
+                    for expr, name in zip(derivatives, ("θ", "θ̇", "θ̈"))]
+        for fn, name in zip(compiled, ("θ", "θ̇", "θ̈")):
             try:
-                value = float(fn(0.0))
-            except (ArithmeticError, ValueError):
-                value = math.nan
-            if not math.isfinite(value):
-                raise ValueError(f"{field}: {expr} is not finite at t = 0")
+                fn(0.0)
+            except ArithmeticError as err:
+                raise ValueError(f"{given}: {name} is not finite at t = 0 ({err})") from None
         return cls(theta, *compiled)

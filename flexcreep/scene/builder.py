@@ -10,7 +10,7 @@ from flexcreep.fem.body import BodyModel
 from flexcreep.fem.mesh import LinkGeometry, MeshSpec
 from flexcreep.materials.creep import law_from_fields
 from flexcreep.materials.elastic import IsotropicElastic
-from flexcreep.multibody.motion import PrescribedAngle, parse_time_expression
+from flexcreep.multibody.motion import PrescribedAngle, time_function
 from flexcreep.multibody.stiffening import revolute_z_states, tip_load_states, tree_states
 from flexcreep.multibody.tree import FreeSlide, Joint
 from flexcreep.scene.schema import is_tree, property_tables, temperature_field
@@ -109,10 +109,7 @@ def _slide(joint: dict, parameters: dict, index: int) -> PrescribedAngle | FreeS
 
 def _time_function(text: str | None, parameters: dict, field: str):
     """A compiled function of t for an expression field (None if not given)."""
-    if text is None:
-        return None
-    expr = parse_time_expression(text, parameters, field)
-    return sympy.lambdify(sympy.Symbol("t", real=True), expr, modules="math")
+    return None if text is None else time_function(text, parameters, field)
 
 
 def stiffening_states(b: dict, motion: PrescribedAngle, gravity: np.ndarray) -> tuple[str, ...]:

@@ -10,8 +10,10 @@ from __future__ import annotations
 
 import sys
 
-from flexcreep.multibody.motion import ALLOWED_FUNCTIONS
+from flexcreep.expressions import CONSTANTS, FUNCTIONS, MAX_EXPONENT, MAX_LENGTH
 from flexcreep.scene import schema
+
+ALLOWED_FUNCTIONS = (*FUNCTIONS, *CONSTANTS)
 
 _KINDS = {
     "float": "float",
@@ -29,7 +31,7 @@ _KINDS = {
 _TABLE_INTRO = {
     "": "Keys at the top of the file, before any `[table]` header.",
     "parameters": "Named numbers, one `NAME = value` per line, that `joint.angle` and "
-    "`joint.rate` may use by name (see [Motion expressions](#motion-expressions)). "
+    "`joint.rate` may use by name (see [Expressions](#expressions)). "
     "The table itself is the field:",
     "bodies[]": "One `[[bodies]]` entry per flexible link (exactly one in this version). "
     "Keys directly under `[[bodies]]`:",
@@ -179,14 +181,25 @@ def _intro() -> list[str]:
         "- `simulation.dt` must not be larger than `simulation.t_end`.",
         "- `[[bodies]]` must hold exactly one body.",
         "",
-        "## Motion expressions",
+        "## Expressions",
         "",
-        "`joint.angle` θ(t) [rad] and `joint.rate` θ̇(t) [rad/s] are strings holding an "
-        "expression of the time `t` [s]. They may use numbers, `+ - * / **` and parentheses, "
-        "the names defined in `[parameters]`, and the functions and constants "
-        f"{funcs}. Use no other names: an unknown name is an error (a few of sympy's own "
-        "names, such as `E` and `I`, are currently read as sympy's constants instead of being "
-        "rejected; do not rely on them). The expression is handled symbolically (sympy): "
+        "Every expression field (`joint.angle`, `joint.rate`, `joint.torque`, "
+        "`joint.translation`, `joint.slide_force`: functions of the time `t` [s]; "
+        "`temperature.expression`: of `x`, `y`, `z` [m] and `t`; `creep.expression`: of "
+        "`sigma`, `p`, `t`, `T`) is read by one parser (`flexcreep/expressions.py`) that "
+        "accepts only numbers, `+ - * / **` (`^` is read as `**`), unary signs and "
+        "parentheses, the field's variables, the names defined in `[parameters]` (or the "
+        f"creep law's own `parameters`), and the functions and constants {funcs}; inside "
+        "`Piecewise((value, condition), ..., (value, True))` the conditions are comparisons "
+        "`< <= > >=` joined by `and`/`or`. Anything else (other names, attributes, "
+        "subscripts, strings, keyword arguments, lambdas) is an error naming the field, found "
+        "when the scene is validated: a scene file cannot run code. An expression is at most "
+        f"{MAX_LENGTH} characters and a number may be raised to a power of at most ±{MAX_EXPONENT}. "
+        "A value off its domain during a run (`log` of 0, `sqrt` of a negative number, an "
+        "overflow) stops the run at that time with status `failed`, naming the field; "
+        "everything up to the last good step is written.",
+        "",
+        "`joint.angle` θ(t) [rad] and `joint.rate` θ̇(t) [rad/s] are handled symbolically (sympy): "
         "from `angle`, θ̇ and θ̈ are derived exactly; from `rate`, θ is its closed-form "
         "integral from θ(0) = `angle0` (a rate without a closed-form integral is an error: "
         "give `angle` instead). θ, θ̇ and θ̈ must be finite at t = 0. Parameter names must be "

@@ -88,9 +88,9 @@ def correction_names(v):
 
 
 def parameter_names(v):
-    from flexcreep.multibody.motion import ALLOWED_FUNCTIONS
+    from flexcreep.expressions import RESERVED
 
-    reserved = ("t", *ALLOWED_FUNCTIONS)
+    reserved = ("t", *sorted(RESERVED))
     clash = [k for k in v if not k.isidentifier() or keyword.iskeyword(k) or k in reserved]
     if clash:
         return f"names that are identifiers other than {', '.join(reserved)} (not {clash})"

@@ -40,7 +40,7 @@ def test_field_kinds_evaluate_their_closed_forms():
     ({"kind": "radial"}, "kind"),
     ({"value": -5.0}, "value"),
     ({"reference": 0.0}, "reference"),
-    ({"kind": "expression", "expression": "300 + q*x"}, "unknown names"),
+    ({"kind": "expression", "expression": "300 + q*x"}, "unknown name"),
     ({"kind": "expression", "expression": "300 +"}, "not a valid expression"),
     ({"kind": "expression"}, "expression"),
 ])

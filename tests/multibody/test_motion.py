@@ -34,7 +34,7 @@ def test_spin_up_profile_of_kane_ryan_banerjee():
 
 @pytest.mark.parametrize("kwargs, message", [
     ({"rate": "A*cos(", "parameters": PAPER}, "not a valid expression"),
-    ({"rate": "B*t", "parameters": PAPER}, "unknown names"),
+    ({"rate": "B*t", "parameters": PAPER}, "unknown name"),
     ({"angle": "t", "rate": "t"}, "exactly one"),
     ({}, "exactly one"),
     ({"angle": "1/t"}, "not finite at t = 0"),
