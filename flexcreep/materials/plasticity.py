@@ -1,0 +1,201 @@
+"""Rate-independent plasticity at quadrature points (paper Sec. II.B, Eqs. 16–35), mesh-free.
+
+Huber–von Mises yield (Eq. 29) with associated flow (Eqs. 18, 31), isotropic hardening (linear,
+or a tabulated uniaxial curve σ̄(ε_p) whose slope is the paper's hardening coefficient A, the
+remark after Eq. 31), linear kinematic hardening (Prager) and their mix, and an initial yield
+stress that may depend on temperature. Vectorised over points, full Voigt layouts ``"3d"``
+and ``"plane_strain"`` of :mod:`flexcreep.materials.tensors` (stress-like vectors in tensor
+components, strain-like ones with engineering shears).
+
+Return mapping (backward Euler, radial return): from the trial stress σ_tr = σ_n + D Δε and the
+relative deviator ξ_tr = dev(σ_tr) − β_n (β the backstress), with q_tr = √(3/2) |ξ_tr|,
+
+    f(Δp) = q_tr − 3 G Δp − H_k Δp − σ_y(p_n + Δp, T) = 0            (scalar Newton)
+    n = 3 ξ_tr / (2 q_tr),  Δε_p = Δp n,  σ = σ_tr − 2 G Δp n,  β = β_n + (2/3) H_k Δp n.
+
+H_k is the kinematic modulus in uniaxial terms (the plastic modulus of a uniaxial test is
+H_k + dσ_y/dp). The algorithmic (consistent) tangent, exact derivative of the discrete update
+(Simo & Taylor 1985), with N = ξ_tr / |ξ_tr|, θ = 1 − 3 G Δp / q_tr and
+θ̄ = 1 / (1 + (H_k + H_iso) / (3G)) − (1 − θ), H_iso = dσ_y/dp at p_n + Δp:
+
+    D_alg = K 1⊗1 + 2 G θ P_dev − 2 G θ̄ N⊗N.
+
+``continuum_tangent`` is the paper's Eq. 27, D_ep = D − D a aᵀ D / (A + aᵀ D a) with
+a = ∂F/∂σ (Eq. 31) and A the plastic modulus; it equals D_alg as Δp → 0 (tested).
+Yield is a point property: every array of parameters may be per point (shape (N,)).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from flexcreep.materials import tensors
+from flexcreep.materials.thermal import PropertyTable
+
+__all__ = ["Hardening", "ReturnResult", "von_mises_return", "continuum_tangent", "yield_function"]
+
+_NEWTON_RTOL = 1e-12  # of σ_y: the local residual at convergence
+_NEWTON_MAX = 50
+
+
+@dataclass(frozen=True)
+class Hardening:
+    """σ_y(p, T) = σ_y0(T) + R(p) [Pa] and the Prager modulus ``kinematic`` [Pa].
+
+    ``sigma_y0``: initial uniaxial yield stress; ``isotropic``: linear modulus dR/dp;
+    ``curve``: rows (ε_p, σ̄) of a uniaxial test, ε_p from 0 upwards and σ̄ non-decreasing
+    (R(p) = σ̄(p) − σ̄(0), linear between rows, perfectly plastic beyond the last row: a
+    curve is not extrapolated); with a curve, ``sigma_y0`` defaults to σ̄(0) and
+    ``isotropic`` must be 0. ``sigma_y0_table``: σ_y0(T) [K → Pa], replacing ``sigma_y0``.
+    ``kinematic`` and ``isotropic`` together are mixed hardening."""
+
+    sigma_y0: float | None = None
+    isotropic: float = 0.0
+    kinematic: float = 0.0
+    curve: Sequence[Sequence[float]] | None = None
+    sigma_y0_table: PropertyTable | None = None
+    name: str = "plasticity"
+
+    def __post_init__(self):
+        n = self.name
+        if self.curve is not None:
+            rows = np.asarray(self.curve, dtype=float)
+            if rows.ndim != 2 or rows.shape[1] != 2 or len(rows) < 2 or rows[0, 0] != 0.0:
+                raise ValueError(f"{n}.curve = {self.curve!r} is not allowed: need at least 2 rows "
+                                 "[plastic strain, stress], the first at plastic strain 0")
+            if np.any(np.diff(rows[:, 0]) <= 0) or np.any(np.diff(rows[:, 1]) < 0) or rows[0, 1] <= 0:
+                raise ValueError(f"{n}.curve = {self.curve!r} is not allowed: need increasing plastic "
+                                 "strains and positive, non-decreasing stresses")
+            if self.isotropic != 0.0:
+                raise ValueError(f"{n}.isotropic = {self.isotropic} is not allowed with {n}.curve: the "
+                                 "curve's slope is the isotropic modulus")
+            object.__setattr__(self, "curve", tuple(map(tuple, rows.tolist())))
+            if self.sigma_y0 is None:
+                object.__setattr__(self, "sigma_y0", float(rows[0, 1]))
+        if self.sigma_y0 is None and self.sigma_y0_table is None:
+            raise ValueError(f"{n}.sigma_y0: required (initial yield stress, Pa), or give {n}.curve")
+        for key in ("sigma_y0",) if self.sigma_y0_table is None else ():
+            v = getattr(self, key)
+            if not (math.isfinite(v) and v > 0):
+                raise ValueError(f"{n}.{key} = {v!r} is not allowed: need a yield stress > 0 Pa")
+        for key in ("isotropic", "kinematic"):
+            v = getattr(self, key)
+            if not (math.isfinite(v) and v >= 0):
+                raise ValueError(f"{n}.{key} = {v!r} is not allowed: need a modulus >= 0 Pa")
+
+    def initial_yield(self, T: np.ndarray | float | None, size: int) -> np.ndarray:
+        """σ_y0 at the points [Pa], shape (size,)."""
+        if self.sigma_y0_table is None:
+            return np.full(size, float(self.sigma_y0))
+        if T is None:
+            raise ValueError(f"{self.name}.sigma_y0_table needs a temperature field (T = None)")
+        return np.broadcast_to(self.sigma_y0_table(np.asarray(T, dtype=float)), (size,)).astype(float)
+
+    def yield_stress(self, p: np.ndarray, sigma_y0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """σ_y(p) and its slope dσ_y/dp (isotropic modulus) at equivalent plastic strains p."""
+        if self.curve is None:
+            return sigma_y0 + self.isotropic * p, np.full_like(p, self.isotropic)
+        eps, sig = np.asarray(self.curve).T
+        R = np.interp(p, eps, sig) - sig[0]
+        slopes = np.append(np.diff(sig) / np.diff(eps), 0.0)  # 0 beyond the last row
+        H = slopes[np.clip(np.searchsorted(eps, p, side="right") - 1, 0, len(slopes) - 1)]
+        return sigma_y0 + R, H
+
+
+@dataclass
+class ReturnResult:
+    """The state after a return-mapping step, per point."""
+
+    stress: np.ndarray  # σ_{n+1} (N, ncomp), tensor components
+    p: np.ndarray  # equivalent plastic strain (N,)
+    backstress: np.ndarray  # β_{n+1} (N, ncomp), deviatoric, tensor components
+    plastic_strain_increment: np.ndarray  # Δε_p (N, ncomp), engineering shears
+    tangent: np.ndarray  # D_alg (N, ncomp, ncomp)
+    yielding: np.ndarray  # bool (N,): the step was plastic
+
+
+def _relative_norm(xi: np.ndarray) -> np.ndarray:
+    """|ξ| of stress-like Voigt vectors (shear entries counted twice)."""
+    return np.sqrt(np.sum(xi[:, :3] ** 2, axis=1) + 2.0 * np.sum(xi[:, 3:] ** 2, axis=1))
+
+
+def yield_function(stress, backstress, p, hardening: Hardening, model: str, T=None) -> np.ndarray:
+    """F = √(3/2)|dev σ − β| − σ_y(p, T) [Pa] (Eq. 29 with a backstress)."""
+    stress = np.atleast_2d(stress)
+    xi = tensors.deviator(stress, model) - np.atleast_2d(backstress)
+    sy, _ = hardening.yield_stress(np.asarray(p, dtype=float), hardening.initial_yield(T, len(stress)))
+    return math.sqrt(1.5) * _relative_norm(xi) - sy
+
+
+def von_mises_return(stress_trial, p_n, backstress_n, G, K, hardening: Hardening, model: str = "3d",
+                     T=None) -> ReturnResult:
+    """Radial return from trial stresses (N, ncomp) with shear modulus G and bulk modulus K
+    [Pa] (scalars or per point); see the module docstring for the equations."""
+    sigma_tr = np.atleast_2d(np.asarray(stress_trial, dtype=float))
+    N = len(sigma_tr)
+    G = np.broadcast_to(np.asarray(G, dtype=float), (N,))
+    K = np.broadcast_to(np.asarray(K, dtype=float), (N,))
+    p_n = np.broadcast_to(np.asarray(p_n, dtype=float), (N,))
+    beta_n = np.broadcast_to(np.asarray(backstress_n, dtype=float), sigma_tr.shape)
+    Hk = hardening.kinematic
+    sy0 = hardening.initial_yield(T, N)
+    xi = tensors.deviator(sigma_tr, model) - beta_n
+    norm = _relative_norm(xi)
+    q_tr = math.sqrt(1.5) * norm
+    sy, H = hardening.yield_stress(p_n, sy0)
+    yielding = q_tr - sy > _NEWTON_RTOL * sy
+    dp = np.zeros(N)
+    on = np.flatnonzero(yielding)
+    if on.size:
+        g, q, pn = G[on], q_tr[on], p_n[on]
+        x = np.zeros(on.size)
+        for _ in range(_NEWTON_MAX):
+            s_y, h = hardening.yield_stress(pn + x, sy0[on])
+            f = q - (3.0 * g + Hk) * x - s_y
+            if np.all(np.abs(f) <= _NEWTON_RTOL * s_y):
+                break
+            x = np.maximum(x + f / (3.0 * g + Hk + h), 0.0)
+        else:
+            raise ArithmeticError(f"plastic return mapping did not converge in {_NEWTON_MAX} iterations at "
+                                  f"{int(np.sum(np.abs(f) > _NEWTON_RTOL * s_y))} points")
+        dp[on] = x
+        H[on] = hardening.yield_stress(pn + x, sy0[on])[1]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        unit = np.where(norm[:, None] > 0.0, xi / np.where(norm > 0.0, norm, 1.0)[:, None], 0.0)  # N
+    n_flow = math.sqrt(1.5) * unit  # 3ξ/(2q): tensor components
+    shear = tensors.shear_mask(model)
+    stress = sigma_tr - (2.0 * G * dp)[:, None] * n_flow
+    beta = beta_n + ((2.0 / 3.0) * Hk * dp)[:, None] * n_flow
+    deps_p = dp[:, None] * np.where(shear, 2.0, 1.0) * n_flow
+    one = tensors.identity(model)
+    P = tensors.deviatoric_projector(model)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        theta = np.where(yielding, 1.0 - 3.0 * G * dp / np.where(q_tr > 0, q_tr, 1.0), 1.0)
+    theta_bar = np.where(yielding, 1.0 / (1.0 + (Hk + H) / (3.0 * G)) - (1.0 - theta), 0.0)
+    tangent = (K[:, None, None] * np.outer(one, one) + (2.0 * G * theta)[:, None, None] * P
+               - (2.0 * G * theta_bar)[:, None, None] * unit[:, :, None] * unit[:, None, :])
+    return ReturnResult(stress, p_n + dp, beta, deps_p, tangent, yielding)
+
+
+def continuum_tangent(stress, backstress, p, G, K, hardening: Hardening, model: str = "3d", T=None) -> np.ndarray:
+    """The paper's D_ep (Eq. 27) at a plastic state: D − D a aᵀ D / (A + aᵀ D a), a = ∂F/∂σ
+    (Eq. 31, engineering shears) and A = H_k + dσ_y/dp; D where F < 0. Shape (N, n, n)."""
+    stress = np.atleast_2d(np.asarray(stress, dtype=float))
+    N = len(stress)
+    G = np.broadcast_to(np.asarray(G, dtype=float), (N,))
+    K = np.broadcast_to(np.asarray(K, dtype=float), (N,))
+    one = tensors.identity(model)
+    D = (K[:, None, None] * np.outer(one, one)
+         + 2.0 * G[:, None, None] * tensors.deviatoric_projector(model))
+    a, _ = tensors.flow_direction(stress - np.atleast_2d(backstress), model)
+    _, A_iso = hardening.yield_stress(np.broadcast_to(np.asarray(p, float), (N,)), hardening.initial_yield(T, N))
+    A = hardening.kinematic + A_iso
+    Da = np.einsum("nij,nj->ni", D, a)
+    plastic = yield_function(stress, backstress, p, hardening, model, T) >= -1e-9 * hardening.initial_yield(T, N)
+    denom = A + np.einsum("ni,ni->n", a, Da)
+    correction = Da[:, :, None] * Da[:, None, :] / denom[:, None, None]
+    return D - np.where(plastic[:, None, None], correction, 0.0)

@@ -1,0 +1,186 @@
+"""Von Mises plasticity at points (flexcreep.materials.plasticity), mesh-free.
+
+References: closed forms of strain-driven pure shear (monotonic, isotropic/kinematic reversed
+loading), an independent root solve (scipy brentq) for a tabulated curve, the yield
+condition itself, central finite differences of the stress update for the consistent
+tangent, and the paper's continuum D_ep (Eq. 27) as the small-increment limit.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.optimize import brentq
+
+from flexcreep.materials import tensors
+from flexcreep.materials.plasticity import Hardening, continuum_tangent, von_mises_return, yield_function
+from flexcreep.materials.thermal import PropertyTable
+
+E, NU = 200e9, 0.3
+G, K = E / (2 * (1 + NU)), E / (3 * (1 - 2 * NU))
+SY = 250e6
+SQ3 = math.sqrt(3.0)
+
+
+def elastic_D(model):
+    return tensors.isotropic_D(K - 2 * G / 3, G, model)
+
+
+def drive(strains, hardening, model="3d", T=None):
+    """Strain-driven history from zero: stresses, p and backstresses after each strain."""
+    n = tensors.ncomp(model)
+    D = elastic_D(model)
+    sigma, p, beta, eps_prev = np.zeros((1, n)), np.zeros(1), np.zeros((1, n)), np.zeros(n)
+    out = []
+    for eps in strains:
+        trial = sigma + (D @ (np.asarray(eps) - eps_prev))[None]
+        r = von_mises_return(trial, p, beta, G, K, hardening, model, T)
+        sigma, p, beta, eps_prev = r.stress, r.p, r.backstress, np.asarray(eps, dtype=float)
+        out.append(r)
+    return out
+
+
+def shear(gamma, model="3d"):
+    v = np.zeros(tensors.ncomp(model))
+    v[-1] = gamma  # xy, engineering
+    return v
+
+
+@pytest.mark.parametrize("model", ["3d", "plane_strain"])
+@pytest.mark.parametrize("steps", [1, 10])
+def test_pure_shear_linear_hardening_closed_form(model, steps):
+    """Pure shear γ with linear isotropic H: p = (√3 G γ − σ_y0)/(3G + H), τ = G(γ − √3 p)
+    (radial loading: exact in one step or many), to 1e-12 relative."""
+    H = 2e9
+    gamma = 4 * SY / (SQ3 * G)
+    history = drive([shear(g, model) for g in np.linspace(0, gamma, steps + 1)[1:]], Hardening(SY, isotropic=H), model)
+    r = history[-1]
+    p = (SQ3 * G * gamma - SY) / (3 * G + H)
+    assert r.p[0] == pytest.approx(p, rel=1e-12)
+    assert r.stress[0, -1] == pytest.approx(G * (gamma - SQ3 * p), rel=1e-12)
+    gamma_p = sum(step.plastic_strain_increment[0, -1] for step in history)
+    assert gamma_p == pytest.approx(SQ3 * p, rel=1e-10)
+
+
+@pytest.mark.parametrize("kind, reverse_yield", [
+    ("kinematic", lambda tau_max: tau_max - 2 * SY / SQ3),  # Bauschinger: the elastic range keeps 2τ_y
+    ("isotropic", lambda tau_max: -tau_max),                 # the surface grew symmetrically
+])
+def test_reversed_shear_yields_where_hardening_says(kind, reverse_yield):
+    """Load in shear past yield, reverse: the first plastic reverse step starts at the closed-form
+    reverse yield stress (to 1e-9 of τ_max, detected by the elastic part of the reversal)."""
+    H = 5e9
+    hardening = Hardening(SY, **{kind: H})
+    gamma_max = 3 * SY / (SQ3 * G)
+    history = np.concatenate([np.linspace(0, gamma_max, 20), np.linspace(gamma_max, -gamma_max, 400)[1:]])
+    results = drive([shear(g) for g in history], hardening)
+    tau = np.array([r.stress[0, -1] for r in results])
+    tau_max = tau[19]
+    first = next(i for i in range(20, len(results)) if results[i].yielding[0])
+    # the step that crosses the surface: interpolate the elastic line to find where it yields
+    tau_elastic_end = tau[first - 1]
+    predicted = reverse_yield(tau_max)
+    step = G * (history[first] - history[first - 1])
+    assert tau_elastic_end >= predicted - 1e-9 * tau_max and tau_elastic_end + step <= predicted + 1e-9 * tau_max
+    F = yield_function(results[first].stress, results[first].backstress, results[first].p, hardening, "3d")
+    assert abs(F[0]) <= 1e-10 * SY
+
+
+def test_tabulated_curve_against_an_independent_root():
+    """Monotonic shear with a concave σ̄(ε_p) table: p solves √3 G(γ − √3 p) = σ̄(p) (brentq on
+    the same piecewise-linear interpolation), to 1e-12; beyond the table, perfectly plastic."""
+    curve = [[0.0, SY], [0.002, 300e6], [0.01, 350e6], [0.05, 380e6]]
+    hardening = Hardening(curve=curve)
+    eps, sig = np.array(curve).T
+    for gamma in (0.004, 0.02, 0.2):
+        r = drive([shear(gamma)], hardening)[-1]
+        p = brentq(lambda p: SQ3 * G * (gamma - SQ3 * p) - np.interp(p, eps, sig), 0.0, gamma)
+        assert r.p[0] == pytest.approx(p, rel=1e-12)
+    assert r.stress[0, -1] == pytest.approx(380e6 / SQ3, rel=1e-12)  # past the last row
+
+
+def test_yield_stress_from_temperature_table():
+    """σ_y0(T) halves from 300 K to 700 K: a shear strain of 0.9 γ_y(300 K) is elastic at 300 K and
+    plastic at 700 K with p from the closed form at σ_y0 = SY/2 (1e-12)."""
+    table = PropertyTable(((300.0, SY), (700.0, SY / 2)), "plasticity.sigma_y0_table")
+    hardening = Hardening(sigma_y0_table=table, isotropic=1e9)
+    gamma = 0.9 * SY / (SQ3 * G)
+    assert not drive([shear(gamma)], hardening, T=300.0)[-1].yielding[0]
+    r = drive([shear(gamma)], hardening, T=700.0)[-1]
+    assert r.p[0] == pytest.approx((SQ3 * G * gamma - SY / 2) / (3 * G + 1e9), rel=1e-12)
+
+
+HARDENINGS = {
+    "linear": Hardening(SY, isotropic=3e9),
+    "mixed": Hardening(SY, isotropic=2e9, kinematic=4e9),
+    "perfect": Hardening(SY),
+    "curve": Hardening(curve=[[0.0, SY], [0.004, 320e6], [0.1, 400e6]]),
+}
+strains = st.lists(st.floats(-3e-3, 3e-3, allow_nan=False), min_size=6, max_size=6)
+
+
+@settings(derandomize=True, max_examples=40, deadline=None)
+@given(eps=strains, pre=strains, kind=st.sampled_from(sorted(HARDENINGS)),
+       model=st.sampled_from(["3d", "plane_strain"]))
+def test_return_lands_on_the_surface_dissipates_and_has_the_consistent_tangent(eps, pre, kind, model):
+    """Random pre-strain then a random strain increment: no NaN; a plastic point lands on
+    F = 0 (1e-10 σ_y); the dissipation (σ − β):Δε_p is ≥ 0; D_alg equals the central finite
+    difference of the stress update (h = 1e-9, 1e-5 of |D|) away from the curve's kinks."""
+    hardening = HARDENINGS[kind]
+    n = tensors.ncomp(model)
+    first = drive([np.array(pre[:n])], hardening, model)[-1]
+    D = elastic_D(model)
+
+    def update(deps):
+        trial = first.stress + (D @ deps)[None]
+        return von_mises_return(trial, first.p, first.backstress, G, K, hardening, model)
+
+    deps = np.array(eps[:n])
+    r = update(deps)
+    assert np.isfinite(r.stress).all() and np.isfinite(r.tangent).all()
+    if r.yielding[0]:
+        assert abs(yield_function(r.stress, r.backstress, r.p, hardening, model)[0]) <= 1e-10 * SY
+    dissipation = np.sum((r.stress - r.backstress) * r.plastic_strain_increment)
+    assert dissipation >= -1e-12 * SY * np.abs(r.plastic_strain_increment).sum()
+    if kind == "curve" and np.min(np.abs(r.p[0] - np.array([0.0, 0.004, 0.1]))) < 1e-7:
+        return  # the tangent jumps at a kink of the curve
+    h = 1e-9
+    fd = np.column_stack([(update(deps + h * e).stress[0] - update(deps - h * e).stress[0]) / (2 * h)
+                          for e in np.eye(n)])
+    yielded = [update(deps + s * h * e).yielding[0] for e in np.eye(n) for s in (-1, 1)]
+    if all(yielded) or not any(yielded):  # not straddling the surface
+        np.testing.assert_allclose(r.tangent[0], fd, atol=1e-5 * np.abs(D).max())
+
+
+def test_continuum_tangent_is_the_small_increment_limit():
+    """Eq. 27 at a state on the surface equals the algorithmic tangent of a vanishing plastic
+    increment (1e-6 of |D| at Δε = 1e-12 beyond yield), and is D inside the surface."""
+    hardening = Hardening(SY, isotropic=2e9, kinematic=3e9)
+    direction = np.array([1.0, -0.4, 0.2, 0.3, -0.1, 0.5])
+    D = elastic_D("3d")
+    s_dir = D @ direction
+    scale = brentq(lambda c: yield_function(c * s_dir, np.zeros(6), 0.0, hardening, "3d")[0], 0, 1.0)
+    on_surface = scale * s_dir
+    Dep = continuum_tangent(on_surface, np.zeros(6), 0.0, G, K, hardening)[0]
+    r = von_mises_return(on_surface + D @ (1e-12 * direction), 0.0, np.zeros(6), G, K, hardening)
+    assert r.yielding[0]
+    np.testing.assert_allclose(r.tangent[0], Dep, atol=1e-6 * np.abs(D).max())
+    np.testing.assert_allclose(continuum_tangent(0.5 * on_surface, np.zeros(6), 0.0, G, K, hardening)[0], D,
+                               rtol=1e-14, atol=1e-3)
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({}, "plasticity.sigma_y0: required"),
+    ({"sigma_y0": -1.0}, "plasticity.sigma_y0 = -1.0 is not allowed"),
+    ({"sigma_y0": SY, "kinematic": -1.0}, "plasticity.kinematic = -1.0 is not allowed"),
+    ({"curve": [[0.001, SY], [0.01, 300e6]]}, "plasticity.curve = .* the first at plastic strain 0"),
+    ({"curve": [[0.0, SY], [0.01, 200e6]]}, "non-decreasing"),
+    ({"curve": [[0.0, SY], [0.01, 300e6]], "isotropic": 1e9}, "plasticity.isotropic = 1000000000.0 is not allowed"),
+])
+def test_bad_hardening_is_named(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        Hardening(**kwargs)
