@@ -23,6 +23,11 @@ H_k + dσ_y/dp). The algorithmic (consistent) tangent, exact derivative of the d
 ``continuum_tangent`` is the paper's Eq. 27, D_ep = D − D a aᵀ D / (A + aᵀ D a) with
 a = ∂F/∂σ (Eq. 31) and A the plastic modulus; it equals D_alg as Δp → 0 (tested).
 Yield is a point property: every array of parameters may be per point (shape (N,)).
+
+Plane stress (``strain_update``): the 4-component layout with the out-of-plane strain
+increment Δε_zz as a local unknown, found by Newton on σ_zz = 0 with the zz entry of D_alg;
+the in-plane tangent is D_alg condensed on σ_zz = 0, which is the exact derivative of the
+plane-stress update because σ_zz = 0 holds at every converged state.
 """
 
 from __future__ import annotations
@@ -36,7 +41,8 @@ import numpy as np
 from flexcreep.materials import tensors
 from flexcreep.materials.thermal import PropertyTable
 
-__all__ = ["Hardening", "ReturnResult", "von_mises_return", "continuum_tangent", "yield_function"]
+__all__ = ["Hardening", "ReturnResult", "von_mises_return", "strain_update", "continuum_tangent",
+           "yield_function"]
 
 _NEWTON_RTOL = 1e-12  # of σ_y: the local residual at convergence
 _NEWTON_MAX = 50
@@ -116,6 +122,7 @@ class ReturnResult:
     plastic_strain_increment: np.ndarray  # Δε_p (N, ncomp), engineering shears
     tangent: np.ndarray  # D_alg (N, ncomp, ncomp)
     yielding: np.ndarray  # bool (N,): the step was plastic
+    strain_zz_increment: np.ndarray | None = None  # plane stress: Δε_zz (N,) that keeps σ_zz = 0
 
 
 def _relative_norm(xi: np.ndarray) -> np.ndarray:
@@ -199,3 +206,40 @@ def continuum_tangent(stress, backstress, p, G, K, hardening: Hardening, model: 
     denom = A + np.einsum("ni,ni->n", a, Da)
     correction = Da[:, :, None] * Da[:, None, :] / denom[:, None, None]
     return D - np.where(plastic[:, None, None], correction, 0.0)
+
+
+def strain_update(stress_n, strain_increment, p_n, backstress_n, G, K, hardening: Hardening, model: str = "3d",
+                  T=None) -> ReturnResult:
+    """The return from a strain increment (N, ncomp) of the element model: ``"3d"`` (6),
+    ``"plane_strain"`` (4, with ε_zz = 0) or ``"plane_stress"`` (3 in-plane components
+    xx, yy, xy; the state arrays in the 4-component layout with σ_zz = 0). The plane-stress
+    tangent is the condensed (N, 3, 3) one."""
+    N = len(np.atleast_2d(stress_n))
+    G_ = np.broadcast_to(np.asarray(G, dtype=float), (N,))
+    K_ = np.broadcast_to(np.asarray(K, dtype=float), (N,))
+    full = "plane_strain" if model == "plane_stress" else model
+    one, P = tensors.identity(full), tensors.deviatoric_projector(full)
+    D = K_[:, None, None] * np.outer(one, one) + 2.0 * G_[:, None, None] * P
+    deps = np.atleast_2d(np.asarray(strain_increment, dtype=float))
+    stress_n = np.atleast_2d(np.asarray(stress_n, dtype=float))
+    if model != "plane_stress":
+        trial = stress_n + np.einsum("nij,nj->ni", D, deps)
+        return von_mises_return(trial, p_n, backstress_n, G_, K_, hardening, model, T)
+    inplane = tensors.INPLANE
+    d4 = np.zeros((N, 4))
+    d4[:, inplane] = deps
+    lam = K_ - 2.0 * G_ / 3.0
+    d4[:, 2] = -lam / (lam + 2.0 * G_) * (deps[:, 0] + deps[:, 1])  # the elastic Δε_zz
+    scale = hardening.initial_yield(T, N)
+    for _ in range(_NEWTON_MAX):
+        r = von_mises_return(stress_n + np.einsum("nij,nj->ni", D, d4), p_n, backstress_n, G_, K_, hardening,
+                             "plane_strain", T)
+        szz = r.stress[:, 2]
+        if np.all(np.abs(szz) <= _NEWTON_RTOL * scale):
+            break
+        d4[:, 2] -= szz / r.tangent[:, 2, 2]
+    else:
+        raise ArithmeticError(f"plane-stress plastic update: σ_zz = 0 not reached in {_NEWTON_MAX} iterations")
+    r.tangent = tensors.condense(r.tangent, inplane, np.array([2]))
+    r.strain_zz_increment = d4[:, 2]
+    return r

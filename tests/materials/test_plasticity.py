@@ -184,3 +184,50 @@ def test_continuum_tangent_is_the_small_increment_limit():
 def test_bad_hardening_is_named(kwargs, message):
     with pytest.raises(ValueError, match=message):
         Hardening(**kwargs)
+
+
+def test_plane_stress_uniaxial_tension_closed_form():
+    """Plane stress, ε_xx driven in 8 steps with ε_yy solved (brentq) so that σ_yy = 0: uniaxial
+    stress with linear hardening, p = (E ε − σ_y0)/(E + H), σ = E(ε − p), to 1e-9; σ_zz = 0
+    to 1e-12 σ_y at every step."""
+    from flexcreep.materials.plasticity import strain_update
+
+    H = 10e9
+    hardening = Hardening(SY, isotropic=H)
+    sigma, p, beta, prev = np.zeros((1, 4)), np.zeros(1), np.zeros((1, 4)), np.zeros(2)
+    for eps in np.linspace(0, 5 * SY / E, 9)[1:]:
+        def syy(eyy):
+            d = np.array([[eps - prev[0], eyy - prev[1], 0.0]])
+            return strain_update(sigma, d, p, beta, G, K, hardening, "plane_stress").stress[0, 1]
+        eyy = brentq(syy, prev[1] - 2 * eps, prev[1] + 2 * eps, xtol=1e-16, rtol=1e-15)
+        r = strain_update(sigma, np.array([[eps - prev[0], eyy - prev[1], 0.0]]), p, beta, G, K, hardening,
+                          "plane_stress")
+        assert abs(r.stress[0, 2]) <= 1e-12 * SY
+        sigma, p, beta, prev = r.stress, r.p, r.backstress, np.array([eps, eyy])
+    p_exact = (E * eps - SY) / (E + H)
+    assert p[0] == pytest.approx(p_exact, rel=1e-9)
+    assert sigma[0, 0] == pytest.approx(E * (eps - p_exact), rel=1e-9)
+
+
+@settings(derandomize=True, max_examples=25, deadline=None)
+@given(eps=strains, pre=strains)
+def test_plane_stress_tangent_is_the_derivative_of_the_update(eps, pre):
+    """The condensed plane-stress tangent equals central differences of the plane-stress
+    update (h = 1e-9, 1e-5 of |D|), mixed hardening, random states."""
+    from flexcreep.materials.plasticity import strain_update
+
+    hardening = HARDENINGS["mixed"]
+    first = strain_update(np.zeros((1, 4)), np.array([pre[:3]]), 0.0, np.zeros((1, 4)), G, K, hardening,
+                          "plane_stress")
+
+    def update(d):
+        return strain_update(first.stress, d[None], first.p, first.backstress, G, K, hardening, "plane_stress")
+
+    d = np.array(eps[:3])
+    r, h = update(d), 1e-9
+    yielded = [update(d + s * h * e).yielding[0] for e in np.eye(3) for s in (-1, 1)]
+    if all(yielded) or not any(yielded):
+        ip = tensors.INPLANE
+        fd = np.column_stack([(update(d + h * e).stress[0, ip] - update(d - h * e).stress[0, ip]) / (2 * h)
+                              for e in np.eye(3)])
+        np.testing.assert_allclose(r.tangent[0], fd, atol=1e-5 * E)
