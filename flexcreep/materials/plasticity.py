@@ -24,6 +24,21 @@ H_k + dσ_y/dp). The algorithmic (consistent) tangent, exact derivative of the d
 a = ∂F/∂σ (Eq. 31) and A the plastic modulus; it equals D_alg as Δp → 0 (tested).
 Yield is a point property: every array of parameters may be per point (shape (N,)).
 
+Tresca (Eqs. 32–34), ``tresca_return``: F = σ1 − σ3 − σ_y(p) on the ordered principal
+stresses σ1 ≥ σ2 ≥ σ3 of the trial state (isotropic elasticity keeps the principal axes).
+Each active face is a plane n·σ = σ_y in principal space with n = (1, 0, −1) (the main face),
+and at an edge also (1, −1, 0) (σ2 = σ3) or (0, 1, −1) (σ1 = σ2). With the active normals as
+the columns of 𝐍 (3 × m, m = 1 or 2) and x the m multipliers (Δp = Σx, the work-conjugate of
+σ_y), the return solves 𝐍ᵀσ_tr − 2G 𝐍ᵀ𝐍 x − σ_y(p_n + Σx) 𝟏 = 0 by Newton and sets
+σ = σ_tr − 2G 𝐍 x (the multi-surface return of de Souza Neto, Perić & Owen, ch. 8). The face is
+tried first; when it breaks the ordering the matching edge is taken, so faces, edges and
+(for σ1 = σ2 = σ3, no plastic flow) the hydrostatic axis all return correctly. The tangent
+is exact: in principal space ∂σ/∂σ_tr = I − 2G 𝐍 (2G 𝐍ᵀ𝐍 + H 𝟏𝟏ᵀ)⁻¹ 𝐍ᵀ, and the rotation of
+the principal axes adds 2G (σ_i − σ_j)/(σ_tr,i − σ_tr,j) on each shear pair (the derivative of
+an isotropic tensor function; its limit where two trial values coincide). Kinematic hardening
+is not offered with Tresca (refused). ``tresca_lode_form`` is the paper's Eq. 32 form,
+2√J2 cos θ with θ of Eq. 33 and J3 of Eq. 34, equal to σ1 − σ3 (tested).
+
 Plane stress (``strain_update``): the 4-component layout with the out-of-plane strain
 increment Δε_zz as a local unknown, found by Newton on σ_zz = 0 with the zz entry of D_alg;
 the in-plane tangent is D_alg condensed on σ_zz = 0, which is the exact derivative of the
@@ -41,8 +56,8 @@ import numpy as np
 from flexcreep.materials import tensors
 from flexcreep.materials.thermal import PropertyTable
 
-__all__ = ["Hardening", "ReturnResult", "von_mises_return", "strain_update", "continuum_tangent",
-           "yield_function"]
+__all__ = ["Hardening", "ReturnResult", "von_mises_return", "tresca_return", "strain_update",
+           "continuum_tangent", "yield_function", "tresca_yield_function", "tresca_lode_form"]
 
 _NEWTON_RTOL = 1e-12  # of σ_y: the local residual at convergence
 _NEWTON_MAX = 50
@@ -209,11 +224,14 @@ def continuum_tangent(stress, backstress, p, G, K, hardening: Hardening, model: 
 
 
 def strain_update(stress_n, strain_increment, p_n, backstress_n, G, K, hardening: Hardening, model: str = "3d",
-                  T=None) -> ReturnResult:
+                  T=None, criterion: str = "von_mises") -> ReturnResult:
     """The return from a strain increment (N, ncomp) of the element model: ``"3d"`` (6),
     ``"plane_strain"`` (4, with ε_zz = 0) or ``"plane_stress"`` (3 in-plane components
     xx, yy, xy; the state arrays in the 4-component layout with σ_zz = 0). The plane-stress
-    tangent is the condensed (N, 3, 3) one."""
+    tangent is the condensed (N, 3, 3) one. ``criterion``: "von_mises" or "tresca"."""
+    if criterion not in RETURNS:
+        raise ValueError(f"criterion = {criterion!r} is not allowed: need one of {', '.join(RETURNS)}")
+    ret = RETURNS[criterion]
     N = len(np.atleast_2d(stress_n))
     G_ = np.broadcast_to(np.asarray(G, dtype=float), (N,))
     K_ = np.broadcast_to(np.asarray(K, dtype=float), (N,))
@@ -224,7 +242,7 @@ def strain_update(stress_n, strain_increment, p_n, backstress_n, G, K, hardening
     stress_n = np.atleast_2d(np.asarray(stress_n, dtype=float))
     if model != "plane_stress":
         trial = stress_n + np.einsum("nij,nj->ni", D, deps)
-        return von_mises_return(trial, p_n, backstress_n, G_, K_, hardening, model, T)
+        return ret(trial, p_n, backstress_n, G_, K_, hardening, model, T)
     inplane = tensors.INPLANE
     d4 = np.zeros((N, 4))
     d4[:, inplane] = deps
@@ -232,8 +250,7 @@ def strain_update(stress_n, strain_increment, p_n, backstress_n, G, K, hardening
     d4[:, 2] = -lam / (lam + 2.0 * G_) * (deps[:, 0] + deps[:, 1])  # the elastic Δε_zz
     scale = hardening.initial_yield(T, N)
     for _ in range(_NEWTON_MAX):
-        r = von_mises_return(stress_n + np.einsum("nij,nj->ni", D, d4), p_n, backstress_n, G_, K_, hardening,
-                             "plane_strain", T)
+        r = ret(stress_n + np.einsum("nij,nj->ni", D, d4), p_n, backstress_n, G_, K_, hardening, "plane_strain", T)
         szz = r.stress[:, 2]
         if np.all(np.abs(szz) <= _NEWTON_RTOL * scale):
             break
@@ -243,3 +260,124 @@ def strain_update(stress_n, strain_increment, p_n, backstress_n, G, K, hardening
     r.tangent = tensors.condense(r.tangent, inplane, np.array([2]))
     r.strain_zz_increment = d4[:, 2]
     return r
+
+
+# ------------------------------------------------------------------------------------ Tresca
+_FACE = np.array([[1.0], [0.0], [-1.0]])
+_EDGE_23 = np.array([[1.0, 1.0], [0.0, -1.0], [-1.0, 0.0]])  # σ2 = σ3: faces 1−3 and 1−2
+_EDGE_12 = np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, -1.0]])  # σ1 = σ2: faces 1−3 and 2−3
+
+
+def _principal(stress: np.ndarray, model: str) -> tuple[np.ndarray, np.ndarray]:
+    """Principal values, descending (N, 3), and axes as columns (N, 3, 3)."""
+    values, axes = np.linalg.eigh(tensors.to_matrix(stress, model))
+    return values[:, ::-1], axes[:, :, ::-1]
+
+
+def tresca_yield_function(stress, p, hardening: Hardening, model: str = "3d", T=None) -> np.ndarray:
+    """F = σ1 − σ3 − σ_y(p, T) [Pa] (Eq. 32 in principal stresses)."""
+    stress = np.atleast_2d(stress)
+    values, _ = _principal(stress, model)
+    sy, _ = hardening.yield_stress(np.broadcast_to(np.asarray(p, float), (len(stress),)),
+                                   hardening.initial_yield(T, len(stress)))
+    return values[:, 0] - values[:, 2] - sy
+
+
+def tresca_lode_form(stress, model: str = "3d") -> np.ndarray:
+    """2√J2 cos θ with θ = (1/3) asin(−3√3 J3 / (2 J2^{3/2})) (Eqs. 32–34; the paper's σ̄ is √J2)."""
+    s = tensors.to_matrix(tensors.deviator(np.atleast_2d(stress), model), model)
+    J2 = 0.5 * np.einsum("nij,nij->n", s, s)
+    J3 = np.linalg.det(s)  # Eq. 34 is the determinant of the deviator
+    with np.errstate(invalid="ignore", divide="ignore"):
+        arg = np.clip(-1.5 * math.sqrt(3.0) * J3 / np.where(J2 > 0, J2, 1.0) ** 1.5, -1.0, 1.0)
+    return np.where(J2 > 0, 2.0 * np.sqrt(J2) * np.cos(np.arcsin(arg) / 3.0), 0.0)
+
+
+def _face_return(trial, p_n, G, sy0, hardening, normals):
+    """Newton on the m active faces of each point (normals (3, m)): multipliers x (N, m)."""
+    m = normals.shape[1]
+    NtN = normals.T @ normals
+    rhs0 = trial @ normals  # 𝐍ᵀσ_tr
+    x = np.zeros((len(trial), m))
+    for _ in range(_NEWTON_MAX):
+        s_y, H = hardening.yield_stress(p_n + x.sum(axis=1), sy0)
+        f = rhs0 - 2.0 * G[:, None] * (x @ NtN) - s_y[:, None]
+        if np.all(np.abs(f) <= _NEWTON_RTOL * s_y[:, None]):
+            break
+        A = 2.0 * G[:, None, None] * NtN + H[:, None, None]
+        x = x + np.linalg.solve(A, f[:, :, None])[:, :, 0]
+    else:
+        raise ArithmeticError(f"Tresca return mapping did not converge in {_NEWTON_MAX} iterations")
+    H = hardening.yield_stress(p_n + x.sum(axis=1), sy0)[1]
+    A = 2.0 * G[:, None, None] * NtN + H[:, None, None]
+    dsigma_dtrial = np.eye(3) - 2.0 * G[:, None, None] * (normals @ np.linalg.solve(A, np.broadcast_to(
+        normals.T, (len(trial), m, 3))))
+    return x, trial - 2.0 * G[:, None] * (x @ normals.T), dsigma_dtrial
+
+
+def tresca_return(stress_trial, p_n, backstress_n, G, K, hardening: Hardening, model: str = "3d",
+                  T=None) -> ReturnResult:
+    """Multi-surface Tresca return from trial stresses (N, ncomp); see the module docstring.
+    ``backstress_n`` must be zero (no kinematic hardening with Tresca)."""
+    if hardening.kinematic:
+        raise ValueError(f"{hardening.name}.kinematic = {hardening.kinematic} is not allowed with the Tresca "
+                         "criterion: only isotropic hardening")
+    sigma_tr = np.atleast_2d(np.asarray(stress_trial, dtype=float))
+    N = len(sigma_tr)
+    G = np.broadcast_to(np.asarray(G, dtype=float), (N,))
+    K = np.broadcast_to(np.asarray(K, dtype=float), (N,))
+    p_n = np.broadcast_to(np.asarray(p_n, dtype=float), (N,))
+    sy0 = hardening.initial_yield(T, N)
+    trial, axes = _principal(sigma_tr, model)
+    sy = hardening.yield_stress(p_n, sy0)[0]
+    yielding = trial[:, 0] - trial[:, 2] - sy > _NEWTON_RTOL * sy
+    lam = K - 2.0 * G / 3.0
+    D_principal = lam[:, None, None] * np.ones((3, 3)) + 2.0 * G[:, None, None] * np.eye(3)
+    principal = trial.copy()
+    dsigma = np.broadcast_to(np.eye(3), (N, 3, 3)).copy()
+    dp = np.zeros(N)
+    todo = np.flatnonzero(yielding)
+    for normals in (_FACE, _EDGE_23, _EDGE_12):
+        if not todo.size:
+            break
+        x, values, d = _face_return(trial[todo], p_n[todo], G[todo], sy0[todo], hardening, normals)
+        if normals is _FACE:
+            ordered = (values[:, 0] >= values[:, 1]) & (values[:, 1] >= values[:, 2])
+            edge_23 = values[:, 2] > values[:, 1]  # σ3 overtook σ2: σ2_tr was near σ3_tr
+            keep = ordered
+        elif normals is _EDGE_23:
+            keep = edge_23
+        else:
+            keep = np.ones(len(todo), dtype=bool)
+        idx = todo[keep]
+        principal[idx], dsigma[idx], dp[idx] = values[keep], d[keep], x[keep].sum(axis=1)
+        if normals is _FACE:
+            todo, edge_23 = todo[~keep], edge_23[~keep]
+        elif normals is _EDGE_23:
+            todo = todo[~keep]
+    # back to the layout; the tangent of an isotropic tensor function of the trial strain
+    E = np.einsum("nia,nja->naij", axes, axes)  # E_a = e_a ⊗ e_a
+    stress = tensors.from_matrix(np.einsum("na,naij->nij", principal, E), model)
+    vE = np.stack([tensors.from_matrix(E[:, a], model) for a in range(3)], axis=1)  # (N, 3, ncomp)
+    a = dsigma @ D_principal  # ∂σ_a/∂ε_b
+    tangent = np.einsum("nab,nai,nbj->nij", a, vE, vE)
+    for i, j in ((0, 1), (0, 2), (1, 2)):
+        gap = trial[:, i] - trial[:, j]
+        close = np.abs(gap) <= 1e-12 * np.maximum(np.abs(trial).max(axis=1), 1.0)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            c = np.where(close, a[:, i, i] - a[:, i, j],
+                         2.0 * G * (principal[:, i] - principal[:, j]) / np.where(close, 1.0, gap))
+        Sij = 0.5 * (np.einsum("ni,nj->nij", axes[:, :, i], axes[:, :, j])
+                     + np.einsum("ni,nj->nij", axes[:, :, j], axes[:, :, i]))
+        v = tensors.from_matrix(Sij, model)
+        tangent += 2.0 * c[:, None, None] * v[:, :, None] * v[:, None, :]
+    deps_p = np.einsum("nij,nj->ni", np.linalg.inv(_elastic_D(G, K, model)), sigma_tr - stress)
+    return ReturnResult(stress, p_n + dp, np.zeros_like(sigma_tr), deps_p, tangent, yielding)
+
+
+def _elastic_D(G, K, model):
+    one = tensors.identity(model)
+    return K[:, None, None] * np.outer(one, one) + 2.0 * G[:, None, None] * tensors.deviatoric_projector(model)
+
+
+RETURNS = {"von_mises": von_mises_return, "tresca": tresca_return}

@@ -231,3 +231,99 @@ def test_plane_stress_tangent_is_the_derivative_of_the_update(eps, pre):
         fd = np.column_stack([(update(d + h * e).stress[0, ip] - update(d - h * e).stress[0, ip]) / (2 * h)
                               for e in np.eye(3)])
         np.testing.assert_allclose(r.tangent[0], fd, atol=1e-5 * E)
+
+
+# ---------------------------------------------------------------------------------- Tresca
+def tresca_drive(strains, hardening, model="3d"):
+    from flexcreep.materials.plasticity import strain_update
+
+    n = tensors.ncomp(model)
+    sigma, p, prev, out = np.zeros((1, n)), np.zeros(1), np.zeros(n), []
+    for eps in strains:
+        r = strain_update(sigma, (np.asarray(eps) - prev)[None], p, np.zeros((1, n)), G, K, hardening, model,
+                          criterion="tresca")
+        sigma, p, prev = r.stress, r.p, np.asarray(eps, dtype=float)
+        out.append(r)
+    return out
+
+
+@pytest.mark.parametrize("model", ["3d", "plane_strain"])
+def test_tresca_pure_shear_closed_form(model):
+    """Pure shear (face return, σ1 = τ, σ3 = −τ): Δp = (2Gγ − σ_y0)/(4G + H), τ = Gγ − 2GΔp (1e-12);
+    Tresca yields at τ = σ_y/2, where von Mises waits until σ_y/√3."""
+    H = 3e9
+    gamma = 3 * SY / G
+    r = tresca_drive([shear(gamma, model)], Hardening(SY, isotropic=H), model)[-1]
+    dp = (2 * G * gamma - SY) / (4 * G + H)
+    assert r.p[0] == pytest.approx(dp, rel=1e-12)
+    assert r.stress[0, -1] == pytest.approx(G * gamma - 2 * G * dp, rel=1e-12)
+    assert tresca_drive([shear(0.999 * SY / (2 * G), model)], Hardening(SY), model)[-1].yielding[0] == False  # noqa: E712
+    assert tresca_drive([shear(1.001 * SY / (2 * G), model)], Hardening(SY), model)[-1].yielding[0]
+
+
+def test_tresca_edge_return_of_an_axisymmetric_state():
+    """Trial (a, b, b), b < a, beyond yield: the face return would overtake σ2 with σ3, so the
+    edge σ2 = σ3 is taken: x = (a − b − σ_y0)/(6G + 2H) per face, Δp = 2x, σ1 − σ3 = σ_y(p) and
+    σ2 = σ3 (1e-12)."""
+    H = 2e9
+    hardening = Hardening(SY, isotropic=H)
+    from flexcreep.materials.plasticity import tresca_return, tresca_yield_function
+
+    a, b = 3 * SY, 0.5 * SY
+    r = tresca_return(np.array([[a, b, b, 0, 0, 0]]), 0.0, np.zeros(6), G, K, hardening)
+    x = (a - b - SY) / (6 * G + 2 * H)
+    assert r.p[0] == pytest.approx(2 * x, rel=1e-12)
+    assert r.stress[0, 1] == pytest.approx(r.stress[0, 2], rel=1e-12)
+    assert r.stress[0, 0] == pytest.approx(a - 4 * G * x, rel=1e-12)
+    assert abs(tresca_yield_function(r.stress, r.p, hardening)[0]) <= 1e-10 * SY
+
+
+def test_tresca_lode_form_is_the_principal_form():
+    """The paper's Eq. 32 form, 2√J2 cos θ (θ from J3, Eqs. 33–34), equals σ1 − σ3 for random
+    stresses (1e-12 of |σ|)."""
+    from flexcreep.materials.plasticity import tresca_lode_form
+
+    rng = np.random.default_rng(3)
+    stress = rng.normal(size=(50, 6)) * SY
+    principal = np.linalg.eigvalsh(tensors.to_matrix(stress, "3d"))
+    np.testing.assert_allclose(tresca_lode_form(stress), principal[:, 2] - principal[:, 0], atol=1e-12 * SY * 10)
+
+
+@settings(derandomize=True, max_examples=40, deadline=None)
+@given(eps=strains, pre=strains, curve=st.booleans(), model=st.sampled_from(["3d", "plane_strain", "plane_stress"]))
+def test_tresca_return_is_admissible_and_its_tangent_exact(eps, pre, curve, model):
+    """Random states: no NaN; the returned principal stresses satisfy σ1 − σ3 ≤ σ_y(p) with
+    equality when plastic (1e-10 σ_y); dissipation σ:Δε_p ≥ 0; the tangent equals central
+    differences of the update (h = 1e-9, 1e-5 of |D|) where the stencil stays in one case."""
+    from flexcreep.materials.plasticity import strain_update, tresca_yield_function
+
+    hardening = Hardening(curve=[[0.0, SY], [0.004, 320e6], [0.1, 400e6]]) if curve else Hardening(SY, isotropic=3e9)
+    n = {"3d": 6, "plane_strain": 4, "plane_stress": 3}[model]
+    full = "plane_strain" if model == "plane_stress" else model
+    zero = np.zeros((1, tensors.ncomp(full)))
+    first = strain_update(zero, np.array([pre[:n]]), 0.0, zero, G, K, hardening, model, criterion="tresca")
+
+    def update(d):
+        return strain_update(first.stress, d[None], first.p, zero, G, K, hardening, model, criterion="tresca")
+
+    d = np.array(eps[:n])
+    r = update(d)
+    assert np.isfinite(r.stress).all() and np.isfinite(r.tangent).all()
+    F = tresca_yield_function(r.stress, r.p, hardening, full)[0]
+    assert F <= 1e-10 * SY and (not r.yielding[0] or abs(F) <= 1e-10 * SY)
+    assert np.sum(r.stress * r.plastic_strain_increment) >= -1e-9 * SY * np.abs(r.plastic_strain_increment).sum()
+    if curve and np.min(np.abs(r.p[0] - np.array([0.0, 0.004, 0.1]))) < 1e-7:
+        return
+    h = 1e-9
+    pick = tensors.INPLANE if model == "plane_stress" else slice(None)
+
+    def case(res):  # which faces are active, from the multipliers' effect on the ordering
+        values = np.sort(np.linalg.eigvalsh(tensors.to_matrix(res.stress, full))[0])
+        return bool(res.yielding[0]), bool(np.isclose(values[0], values[1], rtol=1e-9, atol=1e-3)), \
+            bool(np.isclose(values[1], values[2], rtol=1e-9, atol=1e-3))
+
+    stencil = [update(d + s * h * e) for e in np.eye(n) for s in (-1, 1)]
+    if len({case(x) for x in stencil + [r]}) == 1:
+        fd = np.column_stack([(stencil[2 * k + 1].stress[0, pick] - stencil[2 * k].stress[0, pick]) / (2 * h)
+                              for k in range(n)])
+        np.testing.assert_allclose(r.tangent[0], fd, atol=1e-5 * E)
