@@ -28,16 +28,17 @@ def stationary_stress(y, M, A, n, b, c):
     return np.sign(y) * (rate * np.abs(y) / A) ** (1 / n)
 
 
-def cantilever_tip_creep(P, L, b, h, E, A, n, times, n_x=24, n_y=40, w=0.0):
-    """Tip deflection δ(t) of a cantilever under a tip force P and a uniform load w per
-    length (its own weight): M(x) = P (L − x) + w (L − x)²/2, δ = ∫ (L − x) κ(x) dx."""
+def cantilever_tip_creep(P, L, b, h, E, A, n, times, n_x=24, n_y=40, w=0.0, M_tip=0.0):
+    """Tip deflection δ(t) of a cantilever under a tip force P, a tip moment M_tip (of the
+    sense of P's) and a uniform load w per length (its own weight):
+    M(x) = P (L − x) + M_tip + w (L − x)²/2, δ = ∫ (L − x) κ(x) dx."""
     c = h / 2
     xg, xw = np.polynomial.legendre.leggauss(n_x)
     x, wx = (xg + 1) * L / 2, xw * L / 2
     yg, yw = np.polynomial.legendre.leggauss(n_y)
     y, wy = yg * c, yw * c * b
     I = b * h**3 / 12
-    M = P * (L - x) + w * (L - x) ** 2 / 2
+    M = P * (L - x) + M_tip + w * (L - x) ** 2 / 2
 
     def curvature(ec):  # ec: (n_x, n_y)
         return (M + E * (ec * y) @ wy) / (E * I)
