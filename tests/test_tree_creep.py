@@ -8,11 +8,13 @@ import math
 import numpy as np
 import pytest
 from bodies import make_body
+from dolfinx import fem
 from references.beam_creep import cantilever_tip_creep
 
 from flexcreep.coupling.phases import creep_phase, held_gravity_load
 from flexcreep.coupling.run import BodyPlan, CreepPhasePlan
-from flexcreep.coupling.tree_phases import creep_eigenstrains, tree_creep_phases
+from flexcreep.coupling.tree_phases import creep_eigenstrains, held_load, tree_creep_phases
+from flexcreep.fem import _compat
 from flexcreep.materials.creep import Norton
 from flexcreep.materials.elastic import IsotropicElastic
 from flexcreep.multibody.motion import PrescribedAngle
@@ -97,3 +99,38 @@ def test_one_body_tree_is_the_single_link_creep_phase():
     peak = np.abs(single.history.data).max(axis=0)
     assert np.all(np.abs(tree.history.data - single.history.data) <= 1e-10 * peak)
     assert np.abs(tree.eigenstrain - single.eigenstrain).max() <= 1e-10 * np.abs(single.eigenstrain).max()
+
+
+@pytest.mark.mpi
+def test_held_load_has_the_resultant_of_weight_and_tip_load():
+    """A 3-D box link (L × h × t = 1 × 0.1 × 0.05 m, 2 kg tip mass) under gravity along an
+    inclined direction and a tip force and moment with every component: the assembled load's
+    virtual work on the six rigid motions v = a + θ × X is its resultant, which must be the
+    closed-form m g + F and, about the joint, S × g + X_P × F + M (S = ρ V (L/2, 0, 0) +
+    m_tip (L, 0, 0)), to 1e-12 of the load scale."""
+    L, h, t, tip_mass = 1.0, 0.1, 0.05, 2.0
+    body = make_body(L, h, t, divisions=(6, 2, 2), degree=1, kind="box", material=STEEL, tip_mass=tip_mass)
+    g, F, M = np.array([1.0, -9.0, 2.5]), np.array([30.0, -80.0, 15.0]), np.array([7.0, -4.0, 11.0])
+    load = held_load(body, g, F, M)
+    m = STEEL.density * L * h * t + tip_mass
+    S = np.array([STEEL.density * L * h * t * L / 2 + tip_mass * L, 0.0, 0.0])
+    X_P = np.array([L, 0.0, 0.0])
+    force, moment = m * g + F, np.cross(S, g) + np.cross(X_P, F) + M
+    v = fem.Function(body.V)
+    work = []
+    for k in range(6):
+        a, theta = np.eye(6)[k, :3], np.eye(6)[k, 3:]
+        v.interpolate(lambda x, a=a, theta=theta: a[:, None] + np.cross(theta, x.T).T)
+        work.append(load.dot(_compat.petsc_vec(v)))
+    scale = np.linalg.norm(force) + np.linalg.norm(moment) / L
+    print(f"resultant {np.round(work, 6).tolist()}, closed form {np.round([*force, *moment], 6).tolist()}")
+    assert np.abs(np.array(work) - np.concatenate([force, moment])).max() < 1e-12 * scale
+
+
+def test_a_planar_body_refuses_an_out_of_plane_load():
+    """A 2-D body with an out-of-plane tip force or gravity: a ValueError naming the component."""
+    body = make_body(1.0, 0.1, 0.01, divisions=(4, 1), degree=1, material=STEEL)
+    with pytest.raises(ValueError, match="F_z"):
+        held_load(body, np.array([0.0, -G, 0.0]), np.array([0.0, 0.0, 1.0]), np.zeros(3))
+    with pytest.raises(ValueError, match="out of the plane"):
+        held_load(body, np.array([0.0, -G, 1.0]), np.zeros(3), np.zeros(3))
