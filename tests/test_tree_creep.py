@@ -80,9 +80,11 @@ def test_tree_body_creeps_under_its_childs_weight_as_the_fibre_beam():
 def test_one_body_tree_is_the_single_link_creep_phase():
     """A tree of one creeping body on a prescribed joint (θ(0) = 0.3 rad, moving) gives the
     creep phase of the single link held at 0.3 rad (coupling.phases with held_gravity_load):
-    every history column and the crept eigenstrain agree to 1e-10 of their peak."""
+    every history column and the crept eigenstrain agree to 1e-10 of their peak. The tree
+    body is the rigid reduction of a body without modes yet (what a pipeline has before the
+    crept shape joins the basis)."""
     body = make_body(1.0, 0.1, 0.01, divisions=(16, 2), degree=2, material=STEEL)
-    reduced = body.reduce(1)
+    reduced = body.reduce(0)
     drive = PrescribedAngle.from_scene(angle="0.3 + 2*t")
     plan = plan_of(body, "link", drive, Norton(5e-28, N_EXP))
     phase = CreepPhasePlan(2.0e4, 0.3, max_increment=1e-4, first_step=10.0)

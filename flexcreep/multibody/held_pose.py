@@ -27,6 +27,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from flexcreep.multibody.floating_frame import FrameMotion
+from flexcreep.multibody.reduced_body import ReducedBody
 from flexcreep.multibody.tree import FreeSlide, Tree, TreeBody
 
 
@@ -62,13 +63,21 @@ class HeldPose:
     joint_moment: np.ndarray  # (n, 3) that reaction's moment about the joint [N m]
 
 
+def rigid_part(body: ReducedBody) -> ReducedBody:
+    """The undeformed body: its mass, first and second moments, no modal coordinates."""
+    return ReducedBody(name=body.name, mass=body.mass, S=body.S, J=body.J, C=np.zeros((3, 0)),
+                       D=np.zeros((3, 3, 0)), E=np.zeros((3, 3, 0, 0)), K=np.zeros((0, 0)), omegas=np.zeros(0))
+
+
 def held_pose(bodies: list[TreeBody], gravity, initial_angles: Sequence[float] | None = None,
               initial_slides: Sequence[float] | None = None, t0: float = 0.0) -> HeldPose:
     """The tree of ``bodies`` held at rest at its pose of time ``t0``, undeformed, under
     ``gravity`` (inertial, 2 or 3 components [m/s²]). ``initial_angles[j]`` and
     ``initial_slides[j]`` give the angle [rad] and slide [m] of a free joint or free slide
     of body j (ignored for prescribed ones; default 0). The children of one body must share
-    their attachment point X_P, about which ``tip_moment`` is taken."""
+    their attachment point X_P, about which ``tip_moment`` is taken. Only each body's rigid
+    inertia (mass, S), joint and X_P are used: the bodies may be reduced with modes, or be
+    the rigid reductions (FlexibleBody.reduce(0)) of bodies not yet reduced."""
     n = len(bodies)
     angles = np.zeros(n) if initial_angles is None else np.asarray(initial_angles, dtype=float)
     slides = np.zeros(n) if initial_slides is None else np.asarray(initial_slides, dtype=float)
@@ -80,22 +89,21 @@ def held_pose(bodies: list[TreeBody], gravity, initial_angles: Sequence[float] |
         if any(not np.array_equal(c.attach, siblings[0].attach) for c in siblings):
             raise ValueError(f"bodies[{j}]: its children attach at different points "
                              f"{[c.attach.tolist() for c in siblings]}; the held pose needs one attachment point")
-    held = []
+    held, no_modes = [], np.zeros((3, 0))
     for j, b in enumerate(bodies):
         joint = b.joint
         theta = angles[j] if joint.free else joint.prescribed.angle(t0)
         slide = None
         if joint.slide is not None:
             slide = _Held(slides[j] if isinstance(joint.slide, FreeSlide) else joint.slide.angle(t0))
-        held.append(replace(b, joint=replace(joint, prescribed=_Held(theta), slide=slide)))
-    tree = Tree(held, gravity)
-    zero = np.zeros(tree.n)  # only modal coordinates are left: undeformed, at rest
-    kin = tree.kinematics(t0, zero, zero)
-    own = []  # each body's ∫(a − g) dm and its moment about the joint, with a = 0
-    for k, terms in zip(kin, tree.terms):
-        eta, rest = np.zeros(terms.n), np.zeros(3)
-        own.append(terms.joint_loads(FrameMotion(k["A"], rest, rest, rest), k["A"].T @ tree.gravity, eta, eta, eta))
-    carried, tip_force, tip_moment = tree.subtree_loads(t0, zero, zero, kin, own)
+        held.append(replace(b, body=rigid_part(b.body), joint=replace(joint, prescribed=_Held(theta), slide=slide),
+                            attach_displacement=no_modes, attach_rotation=no_modes))
+    tree = Tree(held, gravity)  # no coordinates left: rigid, held at rest
+    kin = tree.kinematics(t0, np.zeros(0), np.zeros(0))
+    rest, eta = np.zeros(3), np.zeros(0)
+    own = [terms.joint_loads(FrameMotion(k["A"], rest, rest, rest), k["A"].T @ tree.gravity, eta, eta, eta)
+           for k, terms in zip(kin, tree.terms)]  # ∫(a − g) dm and its moment about the joint, a = 0
+    carried, tip_force, tip_moment = tree.subtree_loads(t0, eta, eta, kin, own)
     rotation = np.array([k["A"] for k in kin])
     return HeldPose(
         angle=np.array([k["theta"] for k in kin]),
