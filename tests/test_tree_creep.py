@@ -136,3 +136,17 @@ def test_a_planar_body_refuses_an_out_of_plane_load():
         held_load(body, np.array([0.0, -G, 0.0]), np.array([0.0, 0.0, 1.0]), np.zeros(3))
     with pytest.raises(ValueError, match="out of the plane"):
         held_load(body, np.array([0.0, -G, 1.0]), np.zeros(3), np.zeros(3))
+
+
+def test_a_child_off_the_tip_face_centre_of_a_creeping_body_is_refused():
+    """A child attached at mid-length of a creeping body: a ValueError naming both bodies,
+    before any creep step."""
+    body = make_body(1.0, 0.1, 0.01, divisions=(4, 1), degree=1, material=STEEL)
+    rigid = body.reduce(0)
+    drive = PrescribedAngle.from_scene(angle="0")
+    plans = [plan_of(body, "arm", drive, Norton(1e-27, N_EXP)), plan_of(body, "hand", free_joint=Joint(), parent=0)]
+    tree = [TreeBody(rigid, Joint(prescribed=drive)),
+            TreeBody(rigid, Joint(), parent=0, attach=np.array([0.5, 0.0, 0.0]),
+                     attach_displacement=np.zeros((3, 0)), attach_rotation=np.zeros((3, 0)))]
+    with pytest.raises(ValueError, match=r"hand.*arm.*tip-face centre"):
+        tree_creep_phases([body, body], plans, tree, np.array([0.0, -G]), CreepPhasePlan(1.0, 0.0), progress=False)

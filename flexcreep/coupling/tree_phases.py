@@ -11,8 +11,8 @@ body is then solved on its full nodal mesh by the single link's creep phase
   resultant force F and moment M (about the tip-face centre X_P, where build_tree_bodies
   attaches children) of the weight of everything they carry, applied as the unit tip-load
   tractions of fem.body.unit_load_form — F as a uniform traction F/A over the tip face, M
-  as the linear traction (M̂ × r) |M|/∫|M̂ × r|² dA, r = X − X_P, per component: beam
-  theory's bending stress (about y, z) and a linear torsion distribution (about x). Their
+  as the linear traction Σ_c M_c (e_c × r)/∫|e_c × r|² dA, r = X − X_P: beam theory's
+  bending stress (about y, z) and a linear torsion distribution (about x). Their
   resultants are exactly F and M; how the face shares them matters only within about a
   section height of the tip (Saint-Venant).
 
@@ -84,10 +84,10 @@ def tree_creep_phases(fe_bodies, plans, tree_bodies: list[TreeBody], gravity, ph
                 raise ValueError(f"bodies[{c}] ({plans[c].name}) attaches at {child.attach.tolist()} of its creeping "
                                  f"parent {plans[j].name}, not at its tip-face centre {centre.tolist()}: not "
                                  "available in the creep phase")
+    # every load first: a refused one stops the run before any body has crept
+    external = {j: held_load(fe_bodies[j], pose.gravity[j], pose.tip_force[j], pose.tip_moment[j]) for j in creeping}
     results = {}
     for j in creeping:
-        body, plan = fe_bodies[j], plans[j]
-        eigen = eigens[j] if eigens is not None else creep_eigenstrains(body, plan)
-        external = held_load(body, pose.gravity[j], pose.tip_force[j], pose.tip_moment[j])
-        results[j] = creep_phase(body, eigen.bridge, eigen, plan, phase, external, progress=progress)
+        eigen = eigens[j] if eigens is not None else creep_eigenstrains(fe_bodies[j], plans[j])
+        results[j] = creep_phase(fe_bodies[j], eigen.bridge, eigen, plans[j], phase, external[j], progress=progress)
     return pose, results
