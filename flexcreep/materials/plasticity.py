@@ -39,6 +39,19 @@ an isotropic tensor function; its limit where two trial values coincide). Kinema
 is not offered with Tresca (refused). ``tresca_lode_form`` is the paper's Eq. 32 form,
 2√J2 cos θ with θ of Eq. 33 and J3 of Eq. 34, equal to σ1 − σ3 (tested).
 
+Creep and plasticity at one point (``creep_plastic_return``), in one local solve as
+industrial codes do: von Mises with isotropic hardening and a creep law of
+:mod:`flexcreep.materials.creep`, both flowing along the deviator (n = 3s/(2σ̄)). With Δc the
+creep and Δp the plastic increment, σ̄ = q_tr − 3G(Δc + Δp) and
+
+    r_c = Δc − φ(σ̄, c_n + Δc) = 0,    r_p = σ̄ − σ_y(p_n + Δp) = 0   (r_p only where plastic),
+
+φ the law's implicit increment over [t0, t1]. A point is plastic when the creep-only solution
+still lies outside the yield surface; then the 2 × 2 Newton runs from it. The tangent is
+D − (6G²Δ/q_tr) P + 6G² (Δ/q_tr − dΔ/dq_tr) N⊗N with Δ = Δc + Δp and dΔ/dq_tr from the
+linearised pair. Kinematic hardening would turn the plastic flow away from the creep flow
+(ξ = s − β against s), so it is refused here.
+
 Plane stress (``strain_update``): the 4-component layout with the out-of-plane strain
 increment Δε_zz as a local unknown, found by Newton on σ_zz = 0 with the zz entry of D_alg;
 the in-plane tangent is D_alg condensed on σ_zz = 0, which is the exact derivative of the
@@ -57,7 +70,8 @@ from flexcreep.materials import tensors
 from flexcreep.materials.thermal import PropertyTable
 
 __all__ = ["Hardening", "ReturnResult", "von_mises_return", "tresca_return", "strain_update",
-           "continuum_tangent", "yield_function", "tresca_yield_function", "tresca_lode_form"]
+           "creep_plastic_return", "continuum_tangent", "yield_function", "tresca_yield_function",
+           "tresca_lode_form"]
 
 _NEWTON_RTOL = 1e-12  # of σ_y: the local residual at convergence
 _NEWTON_MAX = 50
@@ -138,6 +152,7 @@ class ReturnResult:
     tangent: np.ndarray  # D_alg (N, ncomp, ncomp)
     yielding: np.ndarray  # bool (N,): the step was plastic
     strain_zz_increment: np.ndarray | None = None  # plane stress: Δε_zz (N,) that keeps σ_zz = 0
+    creep_increment: np.ndarray | None = None  # Δc (N,) of a creep–plasticity update
 
 
 def _relative_norm(xi: np.ndarray) -> np.ndarray:
@@ -224,14 +239,24 @@ def continuum_tangent(stress, backstress, p, G, K, hardening: Hardening, model: 
 
 
 def strain_update(stress_n, strain_increment, p_n, backstress_n, G, K, hardening: Hardening, model: str = "3d",
-                  T=None, criterion: str = "von_mises") -> ReturnResult:
+                  T=None, criterion: str = "von_mises", creep=None) -> ReturnResult:
     """The return from a strain increment (N, ncomp) of the element model: ``"3d"`` (6),
     ``"plane_strain"`` (4, with ε_zz = 0) or ``"plane_stress"`` (3 in-plane components
     xx, yy, xy; the state arrays in the 4-component layout with σ_zz = 0). The plane-stress
-    tangent is the condensed (N, 3, 3) one. ``criterion``: "von_mises" or "tresca"."""
+    tangent is the condensed (N, 3, 3) one. ``criterion``: "von_mises" or "tresca";
+    ``creep``: (law, c_n, t0, t1), creep in the same local solve (von Mises only)."""
     if criterion not in RETURNS:
         raise ValueError(f"criterion = {criterion!r} is not allowed: need one of {', '.join(RETURNS)}")
     ret = RETURNS[criterion]
+    if creep is not None:
+        if criterion != "von_mises":
+            raise ValueError(f"criterion = {criterion!r} with creep is not allowed: creep and plasticity share "
+                             "one local solve with the von Mises criterion")
+        law, c_n, t0, t1 = creep
+
+        def ret(trial, p_n, backstress_n, G, K, hardening, model, T):
+            return creep_plastic_return(trial, p_n, c_n, G, K, hardening, law, t0, t1, model, T)
+
     N = len(np.atleast_2d(stress_n))
     G_ = np.broadcast_to(np.asarray(G, dtype=float), (N,))
     K_ = np.broadcast_to(np.asarray(K, dtype=float), (N,))
@@ -260,6 +285,81 @@ def strain_update(stress_n, strain_increment, p_n, backstress_n, G, K, hardening
     r.tangent = tensors.condense(r.tangent, inplane, np.array([2]))
     r.strain_zz_increment = d4[:, 2]
     return r
+
+
+def creep_plastic_return(stress_trial, p_n, c_n, G, K, hardening: Hardening, law, t0, t1, model: str = "3d",
+                         T=None) -> ReturnResult:
+    """Creep (``law``, equivalent creep strain c_n, times t0 → t1 [s] since creep began) and von
+    Mises plasticity with isotropic hardening in one local solve; see the module docstring.
+    The result's ``plastic_strain_increment`` holds the plastic part, ``creep_increment`` Δc;
+    the creep strain increment is Δc n."""
+    if hardening.kinematic:
+        raise ValueError(f"{hardening.name}.kinematic = {hardening.kinematic} is not allowed with creep: creep "
+                         "and plasticity share one local solve with isotropic hardening")
+    sigma_tr = np.atleast_2d(np.asarray(stress_trial, dtype=float))
+    N = len(sigma_tr)
+    G = np.broadcast_to(np.asarray(G, dtype=float), (N,))
+    K = np.broadcast_to(np.asarray(K, dtype=float), (N,))
+    p_n = np.broadcast_to(np.asarray(p_n, dtype=float), (N,))
+    c_n = np.broadcast_to(np.asarray(c_n, dtype=float), (N,))
+    sy0 = hardening.initial_yield(T, N)
+    s = tensors.deviator(sigma_tr, model)
+    norm = _relative_norm(s)
+    q = math.sqrt(1.5) * norm
+    dc, dp = np.zeros(N), np.zeros(N)
+    # creep alone: r_c(Δc) = 0 on [0, q/3G], Newton with bisection safeguard
+    lo, hi = np.zeros(N), q / (3.0 * G)
+    for _ in range(200):
+        phi, phi_s, phi_p = law.increment(q - 3.0 * G * dc, c_n + dc, t0, t1, T, c_n)
+        r = dc - phi
+        if np.all(np.abs(r) <= _NEWTON_RTOL * np.maximum(dc, 1e-300) + 1e-300):
+            break
+        lo, hi = np.where(r < 0, dc, lo), np.where(r > 0, dc, hi)
+        step = dc - r / (1.0 + 3.0 * G * phi_s - phi_p)
+        dc = np.where((step > lo) & (step < hi), step, 0.5 * (lo + hi))
+    else:
+        raise ArithmeticError("creep–plasticity update: the creep increment did not converge")
+    sy, H = hardening.yield_stress(p_n, sy0)
+    plastic = q - 3.0 * G * dc - sy > _NEWTON_RTOL * sy
+    on = np.flatnonzero(plastic)
+    if on.size:  # 2 × 2 Newton from the creep-only state
+        g, qo, x, y = G[on], q[on], dc[on], np.zeros(on.size)
+        for _ in range(_NEWTON_MAX):
+            sbar = qo - 3.0 * g * (x + y)
+            phi, phi_s, phi_p = law.increment(sbar, c_n[on] + x, t0, t1, T, c_n[on])
+            s_y, h = hardening.yield_stress(p_n[on] + y, sy0[on])
+            rc, rp = x - phi, sbar - s_y
+            if np.all((np.abs(rc) <= _NEWTON_RTOL * np.maximum(x, 1e-300) + 1e-300)
+                      & (np.abs(rp) <= _NEWTON_RTOL * s_y)):
+                break
+            a, b, c, d = 1.0 + 3.0 * g * phi_s - phi_p, 3.0 * g * phi_s, -3.0 * g, -3.0 * g - h
+            det = a * d - b * c
+            x = np.maximum(x - (d * rc - b * rp) / det, 0.0)
+            y = np.maximum(y - (a * rp - c * rc) / det, 0.0)
+        else:
+            raise ArithmeticError(f"creep–plasticity update did not converge in {_NEWTON_MAX} iterations")
+        dc[on], dp[on] = x, y
+    # tangent: d(Δc + Δp)/dq_tr from the linearised residuals at the solution
+    sbar = q - 3.0 * G * (dc + dp)
+    phi, phi_s, phi_p = law.increment(sbar, c_n + dc, t0, t1, T, c_n)
+    _, H = hardening.yield_stress(p_n + dp, sy0)
+    a, b = 1.0 + 3.0 * G * phi_s - phi_p, 3.0 * G * phi_s
+    with np.errstate(invalid="ignore", divide="ignore"):
+        det = a * (-3.0 * G - H) + 3.0 * G * b
+        dx = np.where(plastic, (phi_s * (-3.0 * G - H) + b) / det, phi_s / a)  # ∂Δc/∂q_tr
+        dy = np.where(plastic, (3.0 * G * phi_s - a) / det, 0.0)  # ∂Δp/∂q_tr
+        unit = np.where(norm[:, None] > 0.0, s / np.where(norm > 0.0, norm, 1.0)[:, None], 0.0)
+        total = dc + dp
+        ratio = np.where(q > 0.0, total / np.where(q > 0.0, q, 1.0), 0.0)
+    n_flow = math.sqrt(1.5) * unit
+    stress = sigma_tr - (2.0 * G * total)[:, None] * n_flow
+    shear = np.where(tensors.shear_mask(model), 2.0, 1.0)
+    tangent = (_elastic_D(G, K, model) - (6.0 * G**2 * ratio)[:, None, None] * tensors.deviatoric_projector(model)
+               + (6.0 * G**2 * (ratio - dx - dy))[:, None, None] * unit[:, :, None] * unit[:, None, :])
+    result = ReturnResult(stress, p_n + dp, np.zeros_like(sigma_tr), dp[:, None] * shear * n_flow, tangent,
+                          plastic)
+    result.creep_increment = dc
+    return result
 
 
 # ------------------------------------------------------------------------------------ Tresca

@@ -327,3 +327,77 @@ def test_tresca_return_is_admissible_and_its_tangent_exact(eps, pre, curve, mode
         fd = np.column_stack([(stencil[2 * k + 1].stress[0, pick] - stencil[2 * k].stress[0, pick]) / (2 * h)
                               for k in range(n)])
         np.testing.assert_allclose(r.tangent[0], fd, atol=1e-5 * E)
+
+
+# ------------------------------------------------------------------ creep and plasticity
+def test_creep_below_yield_equals_the_creep_engine():
+    """Below yield the combined update is the creep engine's (radial-return creep of
+    flexcreep.materials, an independent implementation): stress and Δc to 1e-10."""
+    from flexcreep.materials import creep as creep_laws
+    from flexcreep.materials.plasticity import creep_plastic_return
+
+    law = creep_laws.Norton(1e-40, 4.0)
+    rng = np.random.default_rng(7)
+    trial = rng.normal(size=(20, 6)) * 60e6
+    r = creep_plastic_return(trial, 0.0, 0.0, G, K, Hardening(10 * SY), law, 0.0, 3600.0)
+    assert not r.yielding.any()
+    # the same step through the creep engine's scalar equation, solved here by brentq
+    q = tensors.von_mises(trial, "3d")
+    for i in range(len(q)):
+        dc = brentq(lambda x, i=i: x - law.increment(np.array([q[i] - 3 * G * x]), np.array([x]), 0.0, 3600.0)[0][0],
+                    0.0, q[i] / (3 * G), xtol=1e-30, rtol=1e-14)
+        assert r.creep_increment[i] == pytest.approx(dc, rel=1e-10)
+        assert tensors.von_mises(r.stress[i:i + 1], "3d")[0] == pytest.approx(q[i] - 3 * G * dc, rel=1e-12)
+
+
+@pytest.mark.parametrize("rate, limited", [(1e-6, "creep"), (1e-2, "yield")])
+def test_steady_shear_flow_is_carried_by_creep_or_by_yield(rate, limited):
+    """Shear at a constant rate γ̇ with Norton creep and perfect plasticity reaches the steady
+    stress min(σ_y, (γ̇/(√3 A))^{1/n}) (creep: √3 ċ = γ̇ at σ̄ = (ċ/A)^{1/n}; yield: σ̄ = σ_y), to
+    1e-6; backward Euler is exact in the steady state."""
+    from flexcreep.materials import creep as creep_laws
+    from flexcreep.materials.plasticity import strain_update
+
+    A, n = 1e-38, 4.0
+    law = creep_laws.Norton(A, n)
+    hardening = Hardening(SY)
+    dt, steps = 1.0 if rate < 1e-4 else 1e-4, 4000
+    sigma, p, c = np.zeros((1, 6)), np.zeros(1), np.zeros(1)
+    for k in range(steps):
+        r = strain_update(sigma, shear(rate * dt)[None], p, np.zeros((1, 6)), G, K, hardening, "3d",
+                          creep=(law, c, k * dt, (k + 1) * dt))
+        sigma, p, c = r.stress, r.p, c + r.creep_increment
+    expected = min(SY, (rate / (SQ3 * A)) ** (1 / n))
+    assert SQ3 * sigma[0, -1] == pytest.approx(expected, rel=1e-6)
+    assert (expected == SY) == (limited == "yield")
+
+
+@settings(derandomize=True, max_examples=30, deadline=None)
+@given(eps=strains, pre=strains, model=st.sampled_from(["3d", "plane_strain", "plane_stress"]))
+def test_creep_plastic_tangent_is_the_derivative_of_the_update(eps, pre, model):
+    """Norton creep with linear hardening, one hour per step (A chosen so that creep and yield
+    are both active at most states): the combined update's tangent equals central differences
+    (h = 1e-9, 1e-5 of |D|) in every layout; no NaN."""
+    from flexcreep.materials import creep as creep_laws
+    from flexcreep.materials.plasticity import strain_update
+
+    law = creep_laws.Norton(1e-42, 4.0)
+    hardening = Hardening(SY, isotropic=4e9)
+    n = {"3d": 6, "plane_strain": 4, "plane_stress": 3}[model]
+    zero = np.zeros((1, 6 if model == "3d" else 4))
+    first = strain_update(zero, np.array([pre[:n]]), 0.0, zero, G, K, hardening, model,
+                          creep=(law, np.zeros(1), 0.0, 3600.0))
+
+    def update(d):
+        return strain_update(first.stress, d[None], first.p, zero, G, K, hardening, model,
+                             creep=(law, first.creep_increment, 3600.0, 7200.0))
+
+    d = np.array(eps[:n])
+    r, h = update(d), 1e-9
+    assert np.isfinite(r.stress).all() and np.isfinite(r.tangent).all() and (r.creep_increment >= 0).all()
+    pick = tensors.INPLANE if model == "plane_stress" else slice(None)
+    stencil = [update(d + s * h * e) for e in np.eye(n) for s in (-1, 1)]
+    if len({bool(x.yielding[0]) for x in stencil + [r]}) == 1:
+        fd = np.column_stack([(stencil[2 * k + 1].stress[0, pick] - stencil[2 * k].stress[0, pick]) / (2 * h)
+                              for k in range(n)])
+        np.testing.assert_allclose(r.tangent[0], fd, atol=1e-5 * E)
