@@ -257,43 +257,49 @@ def strain_update(stress_n, strain_increment, p_n, backstress_n, G, K, hardening
         def ret(trial, p_n, backstress_n, G, K, hardening, model, T):
             return creep_plastic_return(trial, p_n, c_n, G, K, hardening, law, t0, t1, model, T)
 
+    scale = hardening.initial_yield(T, len(np.atleast_2d(stress_n)))
+    return layout_update(lambda trial, layout: ret(trial, p_n, backstress_n, G, K, hardening, layout, T),
+                         stress_n, strain_increment, G, K, model, scale)
+
+
+def layout_update(ret, stress_n, strain_increment, G, K, model: str, scale) -> ReturnResult:
+    """``ret(trial, layout)`` (a return of the full layout "3d" or "plane_strain") driven by a
+    strain increment of the element model; for ``"plane_stress"`` Δε_zz is the local unknown
+    of Newton on σ_zz = 0 (|σ_zz| ≤ 1e-12 ``scale``) and the tangent is condensed."""
     N = len(np.atleast_2d(stress_n))
     G_ = np.broadcast_to(np.asarray(G, dtype=float), (N,))
     K_ = np.broadcast_to(np.asarray(K, dtype=float), (N,))
     full = "plane_strain" if model == "plane_stress" else model
-    one, P = tensors.identity(full), tensors.deviatoric_projector(full)
-    D = K_[:, None, None] * np.outer(one, one) + 2.0 * G_[:, None, None] * P
+    D = _elastic_D(G_, K_, full)
     deps = np.atleast_2d(np.asarray(strain_increment, dtype=float))
     stress_n = np.atleast_2d(np.asarray(stress_n, dtype=float))
     if model != "plane_stress":
-        trial = stress_n + np.einsum("nij,nj->ni", D, deps)
-        return ret(trial, p_n, backstress_n, G_, K_, hardening, model, T)
+        return ret(stress_n + np.einsum("nij,nj->ni", D, deps), model)
     inplane = tensors.INPLANE
     d4 = np.zeros((N, 4))
     d4[:, inplane] = deps
     lam = K_ - 2.0 * G_ / 3.0
     d4[:, 2] = -lam / (lam + 2.0 * G_) * (deps[:, 0] + deps[:, 1])  # the elastic Δε_zz
-    scale = hardening.initial_yield(T, N)
     for _ in range(_NEWTON_MAX):
-        r = ret(stress_n + np.einsum("nij,nj->ni", D, d4), p_n, backstress_n, G_, K_, hardening, "plane_strain", T)
+        r = ret(stress_n + np.einsum("nij,nj->ni", D, d4), "plane_strain")
         szz = r.stress[:, 2]
         if np.all(np.abs(szz) <= _NEWTON_RTOL * scale):
             break
         d4[:, 2] -= szz / r.tangent[:, 2, 2]
     else:
-        raise ArithmeticError(f"plane-stress plastic update: σ_zz = 0 not reached in {_NEWTON_MAX} iterations")
+        raise ArithmeticError(f"plane-stress point update: σ_zz = 0 not reached in {_NEWTON_MAX} iterations")
     r.tangent = tensors.condense(r.tangent, inplane, np.array([2]))
     r.strain_zz_increment = d4[:, 2]
     return r
 
 
-def creep_plastic_return(stress_trial, p_n, c_n, G, K, hardening: Hardening, law, t0, t1, model: str = "3d",
-                         T=None) -> ReturnResult:
+def creep_plastic_return(stress_trial, p_n, c_n, G, K, hardening: Hardening | None, law, t0, t1,
+                         model: str = "3d", T=None) -> ReturnResult:
     """Creep (``law``, equivalent creep strain c_n, times t0 → t1 [s] since creep began) and von
     Mises plasticity with isotropic hardening in one local solve; see the module docstring.
     The result's ``plastic_strain_increment`` holds the plastic part, ``creep_increment`` Δc;
-    the creep strain increment is Δc n."""
-    if hardening.kinematic:
+    the creep strain increment is Δc n. ``hardening = None``: creep alone."""
+    if hardening is not None and hardening.kinematic:
         raise ValueError(f"{hardening.name}.kinematic = {hardening.kinematic} is not allowed with creep: creep "
                          "and plasticity share one local solve with isotropic hardening")
     sigma_tr = np.atleast_2d(np.asarray(stress_trial, dtype=float))
@@ -302,7 +308,6 @@ def creep_plastic_return(stress_trial, p_n, c_n, G, K, hardening: Hardening, law
     K = np.broadcast_to(np.asarray(K, dtype=float), (N,))
     p_n = np.broadcast_to(np.asarray(p_n, dtype=float), (N,))
     c_n = np.broadcast_to(np.asarray(c_n, dtype=float), (N,))
-    sy0 = hardening.initial_yield(T, N)
     s = tensors.deviator(sigma_tr, model)
     norm = _relative_norm(s)
     q = math.sqrt(1.5) * norm
@@ -319,8 +324,12 @@ def creep_plastic_return(stress_trial, p_n, c_n, G, K, hardening: Hardening, law
         dc = np.where((step > lo) & (step < hi), step, 0.5 * (lo + hi))
     else:
         raise ArithmeticError("creep–plasticity update: the creep increment did not converge")
-    sy, H = hardening.yield_stress(p_n, sy0)
-    plastic = q - 3.0 * G * dc - sy > _NEWTON_RTOL * sy
+    if hardening is None:
+        plastic = np.zeros(N, dtype=bool)
+    else:
+        sy0 = hardening.initial_yield(T, N)
+        sy = hardening.yield_stress(p_n, sy0)[0]
+        plastic = q - 3.0 * G * dc - sy > _NEWTON_RTOL * sy
     on = np.flatnonzero(plastic)
     if on.size:  # 2 × 2 Newton from the creep-only state
         g, qo, x, y = G[on], q[on], dc[on], np.zeros(on.size)
@@ -342,7 +351,7 @@ def creep_plastic_return(stress_trial, p_n, c_n, G, K, hardening: Hardening, law
     # tangent: d(Δc + Δp)/dq_tr from the linearised residuals at the solution
     sbar = q - 3.0 * G * (dc + dp)
     phi, phi_s, phi_p = law.increment(sbar, c_n + dc, t0, t1, T, c_n)
-    _, H = hardening.yield_stress(p_n + dp, sy0)
+    H = np.zeros(N) if hardening is None else hardening.yield_stress(p_n + dp, sy0)[1]
     a, b = 1.0 + 3.0 * G * phi_s - phi_p, 3.0 * G * phi_s
     with np.errstate(invalid="ignore", divide="ignore"):
         det = a * (-3.0 * G - H) + 3.0 * G * b
