@@ -57,12 +57,14 @@ def test_bad_load_field_is_named(key, value):
      "bodies[1].attach = [0.75, 0.03, 0.0] with geometric_stiffening on its parent"),
     (lambda b: b[1].update(geometric_stiffening=True), "bodies[1].loads with bodies[1].geometric_stiffening"),
     (lambda b: b[1]["modes"].update(count=0), "bodies[1].damping with bodies[1].modes.count = 0"),
+    (lambda b: b[0]["modes"].update(corrections=["loads"]), "bodies[0].modes.corrections = ['loads']: 'loads' needs"),
 ])
 def test_inconsistent_fields_are_refused(change, named):
     """Rules across fields (a missing or unknown load key, a load without force or moment,
     out-of-plane components on a 2-D body, facet tags a generated mesh lacks, points outside
     the body, an attachment on a ground body, both damping forms, too many ratios, loads or
-    off-centre children with geometric stiffening, damping on a rigid body): SceneError."""
+    off-centre children with geometric stiffening, damping on a rigid body, load corrections
+    without a load on a facet group or the body): SceneError."""
     raw = demo_raw()
     change(raw["bodies"])
     assert named in rejected(raw)

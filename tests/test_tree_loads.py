@@ -20,7 +20,7 @@ from references.beams import euler_bernoulli_cantilever_roots
 from scipy.integrate import solve_ivp
 from scipy.signal import find_peaks
 
-from flexcreep.coupling.run import run
+from flexcreep.coupling.run import Timer, build_tree_bodies, run
 from flexcreep.fem.body import FlexibleBody
 from flexcreep.fem.mesh import LinkMesh
 from flexcreep.io.probes import read_csv
@@ -218,3 +218,34 @@ def test_child_hinged_at_mid_length_swings_like_the_rigid_pendulum():
     error = max(np.abs(angles[:, 0] - ref1).max(), np.abs(angles[:, 1] - ref2).max())
     print(f"child at mid-length: max angle deviation from the rigid pendulum {error:.2e} rad")
     assert error < 1e-3
+
+
+@pytest.mark.parametrize("kind,moment", [("rectangle", [0.0, 0.0, 50.0]), ("box", [20.0, 0.0, 30.0])])
+def test_load_corrections_make_a_tip_moment_exact(kind, moment):
+    """A tip moment (a uniform couple density on the tip face) on a locked link with 4 modes and
+    `modes.corrections = ["loads"]`, built from a scene: the Tree's static tip deflection and
+    tip rotation equal the full-FE solution under ∫ (m/A)·½ curl v dA to 1e-6 of their peak
+    (the correction vectors span the load's response; 4 modes alone miss 0.5 % in 2-D)."""
+    thickness = TH if kind == "rectangle" else 0.05
+    divisions = [20, 2] if kind == "rectangle" else [12, 3, 2]
+    scene = schema.validate({
+        "name": "moment", "output": {"xdmf": False, "plots": False},
+        "bodies": [{"name": "link", "geometry": {"kind": kind, "length": L, "height": H, "thickness": thickness},
+                    "mesh": {"divisions": divisions}, "material": {"E": 2e11, "nu": 0.29, "density": 7850.0},
+                    "modes": {"count": 4, "corrections": ["loads"]}, "joint": {"angle": "0"},
+                    "loads": [{"at": "tip", "moment": moment}]}]})
+    plan = build(scene)
+    (body,), (reduced,), tree_bodies = build_tree_bodies(plan, MPI.COMM_WORLD, Timer())
+    tree = Tree(tree_bodies, np.zeros(3))
+    zero = np.zeros(tree.n)
+    R, _, _, K = tree.residual(0.0, zero, zero, zero)
+    eta = np.linalg.solve(K, -R)
+    ours = np.concatenate([reduced.probes["tip"] @ eta, reduced.probes["tip_rotation"] @ eta])
+    v = ufl.TestFunction(body.V)
+    couple = fem.Constant(body.mesh, np.array(moment) / (body.tip_area * body.depth))
+    u = body.solve_static(body.depth * ufl.inner(couple, body.small_rotation(v)) * body.ds_tip)
+    turn = [body._scalar(body.small_rotation(u)[a] / body.tip_area * body.ds_tip) for a in range(3)]
+    reference = np.concatenate([body.tip_average(u), turn])
+    deviation = np.abs(ours - reference).max() / np.abs(reference).max()
+    print(f"{kind} tip moment with load corrections: deviation {deviation:.2e} of the peak")
+    assert deviation < 1e-6

@@ -66,6 +66,7 @@ class BodyPlan:
     attach: str | int | list = "tip"  # where on the parent the joint sits (FlexibleBody.load_site)
     damping: tuple[str, list[float]] | None = None  # ("ratio", [ζ, ...]) or ("rayleigh", [α, β])
     loads: list[LoadPlan] = field(default_factory=list)
+    load_corrections: bool = False  # the static responses to unit loads at the loads' sites join the basis
     facet_groups: dict = field(default_factory=dict)  # facet group -> the field naming it (checked on meshing)
 
 
@@ -344,8 +345,13 @@ def build_tree_bodies(plan: RunPlan, comm: MPI.Comm, timer: Timer):
     for bplan in plan.bodies:
         body = build_body(bplan, comm, timer)
         with timer.phase("assembly"):
-            if bplan.correction_states:
-                body.add_static_corrections([body.unit_load_form(s) for s in bplan.correction_states])
+            corrections = [body.unit_load_form(s) for s in bplan.correction_states]
+            if bplan.load_corrections:
+                corrections += [form for load in bplan.loads if not isinstance(load.at, list)
+                                for kind, forms in zip(("force", "moment"), body.region_unit_loads(load.at, load.name))
+                                if getattr(load, kind) is not None for form in forms]
+            if corrections:
+                body.add_static_corrections(corrections)
             red = body.reduce(bplan.n_modes, bplan.stiffening_states)
             loads = [AppliedLoad(body.load_site(load.at, f"{load.name}.at"), load.force, load.moment, load.inertial,
                                  load.name) for load in bplan.loads]

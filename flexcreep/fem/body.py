@@ -431,11 +431,35 @@ class FlexibleBody:
         (``"tip"``, ``"joint"``) or tag number (centroid, facet means), or a point [x, y, z] of
         the body frame (Φ and ½ curl Φ there, averaged over the cells that hold it). ``name``:
         the scene field, for errors."""
-        if where == "body":
-            return self._region_site(self.dx, where, name)
-        if isinstance(where, (str, int)):
-            return self._region_site(self.facet_measure(where, name), where, name)
-        return self._point_site(np.asarray(where, dtype=float), name)
+        if isinstance(where, list):
+            return self._point_site(np.asarray(where, dtype=float), name)
+        measure, size, forces, moments = self._region(where, name)
+        n = len(self._modes)
+        point, displacement, turn = np.zeros(3), np.zeros((3, n)), np.zeros((3, n))
+        for a, form in enumerate(forces):
+            point[a] = self._scalar(self.X[a] * measure) / size
+            displacement[a] = self.project(self.vector(form))
+        for a, form in zip([0, 1, 2] if self.dim == 3 else [2], moments):
+            turn[a] = self.project(self.vector(form))
+        return LoadSite(point, displacement, turn)
+
+    def region_unit_loads(self, where, name: str) -> tuple[list, list]:
+        """Linear forms of a unit force per component spread uniformly over ``"body"`` or a
+        facet group (∫ v_a dV / V, or over the facets), and of a unit moment per component
+        spread as a uniform couple density (∫ (½ curl v)_a / V; about z only in 2-D): their
+        projections on the modes are the site's mean maps (load_site), their static responses
+        the correction vectors of `modes.corrections = ["loads"]`."""
+        return self._region(where, name)[2:]
+
+    def _region(self, where, name: str):
+        """(measure, its size, unit force forms, unit moment forms) of region_unit_loads."""
+        measure = self.dx if where == "body" else self.facet_measure(where, name)
+        size = self._scalar(fem.Constant(self.mesh, 1.0) * measure)
+        v = ufl.TestFunction(self.V)
+        rotation = self.small_rotation(v)
+        forces = [v[a] / size * measure for a in range(self.dim)]
+        moments = [rotation[a] / size * measure for a in ([0, 1, 2] if self.dim == 3 else [2])]
+        return measure, size, forces, moments
 
     def facet_measure(self, group, name: str):
         """The ds measure of a facet group (name or tag number); a ValueError naming the field
@@ -448,19 +472,6 @@ class FlexibleBody:
         if not self._scalar(fem.Constant(self.mesh, 1.0) * ds) > 0:
             raise ValueError(f"{name} = {group!r}: body {self.name!r}'s mesh has no facets tagged {tag}")
         return ds
-
-    def _region_site(self, measure, where, name: str) -> LoadSite:
-        size = self._scalar(fem.Constant(self.mesh, 1.0) * measure)
-        v = ufl.TestFunction(self.V)
-        rotation = self.small_rotation(v)
-        point, displacement, turn = np.zeros(3), np.zeros((3, len(self._modes))), np.zeros((3, len(self._modes)))
-        for a in range(self.dim):
-            point[a] = self._scalar(self.X[a] * measure) / size
-            displacement[a] = self.project(self.vector(v[a] / size * measure))
-        for a in range(3):
-            if self.dim == 3 or a == 2:
-                turn[a] = self.project(self.vector(rotation[a] / size * measure))
-        return LoadSite(point, displacement, turn)
 
     def _point_site(self, X: np.ndarray, name: str) -> LoadSite:
         """Φ and ½ curl Φ (interpolated exactly into discontinuous Lagrange of one degree

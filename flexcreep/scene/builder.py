@@ -93,6 +93,7 @@ def _body(b: dict, index: int, parameters: dict, gravity: np.ndarray, names: lis
                     initial_angle=joint["angle0"], initial_rate=joint["rate0"],
                     initial_slide=joint["slide0"], initial_slide_rate=joint["slide_rate0"],
                     correction_states=correction_states(b["modes"]["corrections"], geometry.dim),
+                    load_corrections="loads" in b["modes"]["corrections"],
                     attach=b["attach"], damping=_damping(b["damping"]),
                     loads=[_load(load, parameters, f"bodies[{index}].loads[{k}]") for k, load in enumerate(b["loads"])])
 
@@ -171,7 +172,7 @@ def tree_stiffening_states(bodies: list[BodyPlan], index: int, gravity: np.ndarr
 def correction_states(names: list[str], dim: int) -> tuple[str, ...]:
     """Unit load states whose static responses ``modes.corrections`` adds to the basis."""
     states = {"attachment": tip_load_states(dim), "gravity": ["a_" + "xyz"[c] for c in range(dim)],
-              "inertial": ["omega_z2", "alpha_z"]}
+              "inertial": ["omega_z2", "alpha_z"], "loads": []}  # those of the loads' sites: load_corrections
     return tuple(s for name in names for s in states[name])
 
 
@@ -213,8 +214,9 @@ def active_terms(bodies: list[BodyPlan], gravity: np.ndarray) -> dict[str, str]:
                                                         f"dynamic-creep k = {b.creep_k}{during}")
         if b.stiffening_states:
             terms["geometric stiffening K_σ"] = f"unit states {', '.join(b.stiffening_states)} on {b.name!r}"
-        if b.correction_states:
-            terms["static correction modes"] = f"unit loads {', '.join(b.correction_states)} on {b.name!r}"
+        if b.correction_states or b.load_corrections:
+            names = [*b.correction_states, *(["the applied loads' sites"] if b.load_corrections else [])]
+            terms["static correction modes"] = f"unit loads {', '.join(names)} on {b.name!r}"
         if b.damping is not None:
             terms["structural damping C_s (Eq. 78)"] = f"{b.damping[0]} {b.damping[1]} on {b.name!r}"
         if b.loads:

@@ -81,7 +81,7 @@ def property_table(positive: bool):
     return check
 
 
-CORRECTIONS = ("attachment", "gravity", "inertial")
+CORRECTIONS = ("attachment", "gravity", "inertial", "loads")
 
 
 def correction_names(v):
@@ -245,9 +245,11 @@ FIELDS: tuple[Field, ...] = (
           "(M-orthonormalised): `attachment` — the responses to a unit force and moment at the tip-face "
           "centre (where children attach; 2-D: F_x, F_y, M_z); `gravity` — to a unit uniform body "
           "force per direction (gravity, frame acceleration); `inertial` — to the unit centrifugal "
-          "(θ̇²) and angular-acceleration (θ̈) loads about z. Each makes the quasi-static response "
-          "to its loads exact.", [], check=correction_names, bad=(["tip"], ["gravity", "gravity"]),
-          allowed="distinct entries of `attachment`, `gravity`, `inertial`"),
+          "(θ̇²) and angular-acceleration (θ̈) loads about z; `loads` — to unit forces (and moments, "
+          "where a load has one) spread as each of the body's `[[bodies.loads]]` on a facet group "
+          "or the whole body is (not at points). Each makes the quasi-static response to its loads "
+          "exact.", [], check=correction_names, bad=(["tip"], ["gravity", "gravity"]),
+          allowed="distinct entries of `attachment`, `gravity`, `inertial`, `loads`"),
     Field(B + "modes.thermal_correction", "bool", "With a temperature field, add its static "
           "thermal deformation to the basis (vibration modes alone miss e.g. the lateral expansion).",
           True, bad=(0,)),
@@ -565,6 +567,10 @@ def _validate_body(raw, index: int, base: Path, parameters: dict, horizon: float
                          f"per mode ({where}.modes.count = {body['modes']['count']})")
     body["loads"] = [_validate_load(load, f"{where}.loads[{k}]", body, parameters)
                      for k, load in enumerate(body["loads"])]
+    if "loads" in body["modes"]["corrections"] and all(isinstance(load["at"], list) for load in body["loads"]):
+        raise SceneError(f"{where}.modes.corrections = {body['modes']['corrections']}: 'loads' needs a load of "
+                         f"{where}.loads on a facet group or the whole body (at a point it has no "
+                         "finite-element load of its own)")
     return body
 
 
