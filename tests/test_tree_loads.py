@@ -149,6 +149,26 @@ def test_facet_traction_gives_the_full_fe_deflection():
     assert abs(ours[1] / reference[1] - 1) < 5e-3
 
 
+def test_body_force_gives_the_full_fe_deflection():
+    """A uniform body force (resultant 500 N along −y, `at = "body"`) on the locked link, 10 modes:
+    the Tree's static tip deflection within 0.5 % of the full-FE solution under b = F/V
+    (measured 6e-6)."""
+    body = make_body(L, H, TH, divisions=(40, 4), comm=MPI.COMM_WORLD)
+    reduced = body.reduce(10)
+    force = np.array([0.0, -500.0, 0.0])
+    load = AppliedLoad(body.load_site("body", "body force"), force=lambda t: force)
+    tree = Tree([TreeBody(reduced, Joint(prescribed=PrescribedAngle.from_scene(angle="0")), loads=[load])],
+                np.zeros(3))
+    zero = np.zeros(tree.n)
+    R, _, _, K = tree.residual(0.0, zero, zero, zero)
+    ours = reduced.probes["tip"] @ np.linalg.solve(K, -R)
+    v = ufl.TestFunction(body.V)
+    b = fem.Constant(body.mesh, force[:2] / (L * H * TH))
+    reference = full_fe_tip(body, TH * ufl.inner(b, v) * body.dx)
+    print(f"body force: tip {ours[1]:.6e} m, full FE {reference[1]:.6e} m")
+    assert abs(ours[1] / reference[1] - 1) < 5e-3
+
+
 def test_point_maps_follow_the_first_cantilever_mode():
     """Φ and ½ curl Φ of the first mode at points of the axis (slender steel link, L/h = 20,
     80 × 4 P2): Φ_y(L/2)/Φ_y(L) and L Φ'(L)/Φ_y(L) of Euler–Bernoulli's first cantilever mode
