@@ -217,12 +217,13 @@ def active_terms(bodies: list[BodyPlan], gravity: np.ndarray) -> dict[str, str]:
         if b.correction_states or b.load_corrections:
             names = [*b.correction_states, *(["the applied loads' sites"] if b.load_corrections else [])]
             terms["static correction modes"] = f"unit loads {', '.join(names)} on {b.name!r}"
-        if b.damping is not None:
-            terms["structural damping C_s (Eq. 78)"] = f"{b.damping[0]} {b.damping[1]} on {b.name!r}"
-        if b.loads:
-            terms["applied loads (Eqs. 80-83)"] = f"{len(b.loads)} on {b.name!r} and any others"
-        if b.attach != "tip":
-            terms["attachment off the tip-face centre"] = f"{b.name!r} at {b.attach!r} of its parent"
+
+    per_term = {"structural damping C_s (Eq. 78)": {b.name: b.damping for b in bodies if b.damping},
+                "applied loads (Eqs. 80-83)": {b.name: len(b.loads) for b in bodies if b.loads},
+                "attachment off the tip-face centre": {b.name: b.attach for b in bodies if b.attach != "tip"}}
+    for term, per_body in per_term.items():
+        if per_body:
+            terms[term] = "; ".join(f"{name!r}: {what}" for name, what in per_body.items())
     if np.any(gravity != 0):
         terms["gravity"] = f"g = {gravity.tolist()} m/s²"
     return terms
