@@ -269,3 +269,51 @@ def test_load_corrections_make_a_tip_moment_exact(kind, moment):
     deviation = np.abs(ours - reference).max() / np.abs(reference).max()
     print(f"{kind} tip moment with load corrections: deviation {deviation:.2e} of the peak")
     assert deviation < 1e-6
+
+
+def write_link_with_top_group(path, divisions=(40, 4)):
+    """A .msh of the link (the generator's own geometry and groups) with its top edge (y = h/2)
+    as one more physical group, tag 3 ("top"), as a user's mesh file would carry it."""
+    import gmsh
+
+    from flexcreep.fem.mesh import LinkGeometry, MeshSpec, _rectangle
+
+    if MPI.COMM_WORLD.rank == 0:
+        gmsh.initialize()
+        try:
+            gmsh.option.setNumber("General.Terminal", 0)
+            _rectangle(gmsh, LinkGeometry("rectangle", L, H, TH), MeshSpec(divisions=divisions))
+            top = [tag for _, tag in gmsh.model.getEntities(1)
+                   if np.allclose(gmsh.model.getBoundingBox(1, tag)[1::3], H / 2, atol=1e-9)]
+            gmsh.model.addPhysicalGroup(1, top, 3)
+            gmsh.model.mesh.generate(2)
+            gmsh.write(str(path))
+        finally:
+            gmsh.finalize()
+    MPI.COMM_WORLD.barrier()
+
+
+def test_traction_on_a_mesh_file_facet_group(tmp_path):
+    """A scene whose link is a mesh file with a tag-3 top edge, loaded there (`at = 3`, 20 N
+    along −y, 10 modes, locked, ζ = 5 %, 0.5 s): it settles at the full-FE deflection under the
+    uniform traction on that edge (≤ 0.5 %; measured 7e-6); `at = 7`, a tag the file lacks, fails naming the
+    field before the eigenproblem."""
+    msh = tmp_path / "link_top.msh"
+    write_link_with_top_group(msh)
+    raw = {"name": "top", "simulation": {"t_end": 0.5, "dt": 1.2e-4, "rho_inf": 1.0},
+           "output": {"xdmf": False, "plots": False},
+           "bodies": [{"name": "link", "geometry": {"kind": "rectangle", "length": L, "height": H, "thickness": TH},
+                       "mesh": {"file": str(msh)}, "material": {"E": 2e11, "nu": 0.29, "density": 7850.0},
+                       "modes": {"count": 10}, "joint": {"angle": "0"}, "damping": {"ratio": [ZETA]},
+                       "loads": [{"at": 3, "force": [0.0, -20.0, 0.0]}]}]}
+    p = probes(schema.validate(raw), tmp_path / "run")
+    from flexcreep.coupling.run import build_body
+
+    body = build_body(build(schema.validate(raw)).bodies[0], MPI.COMM_WORLD, Timer())
+    v = ufl.TestFunction(body.V)
+    reference = full_fe_tip(body, -20.0 / L * v[1] * body.facet_measure(3, "top"))[1]
+    print(f"mesh-file facet group: settled {p['link_tip_uy'][-1]:.6e} m, full FE {reference:.6e} m")
+    assert abs(p["link_tip_uy"][-1] / reference - 1) < 5e-3
+    raw["bodies"][0]["loads"][0]["at"] = 7
+    with pytest.raises(ValueError, match=r"bodies\[0\].loads\[0\].at = 7: body 'link'.s mesh has no facets tagged 7"):
+        run(build(schema.validate(raw)), tmp_path / "bad", progress=False)
