@@ -529,12 +529,14 @@ def spinning_eigenvalues(bodies: list[TreeBody], spin: float) -> np.ndarray:
     their relative equilibrium q* (R(q*, 0, 0) = 0, by Newton; free joints start at their
     spring's rest angle), and M ÿ + C ẏ + K y = 0 with M, C, K the central-difference
     Jacobians of the residual there (Coriolis, spin softening and, for bodies reduced with
-    unit states, K_G included). Returned as SwingingLink.spinning_eigenvalues returns them:
+    unit states, K_G included; structural damping left out). Returned as
+    SwingingLink.spinning_eigenvalues returns them:
     Im s ≥ 0, sorted by |s|; a real s > 0 is a divergence."""
     first = bodies[0]
     drive = PrescribedAngle.from_scene(rate=repr(float(spin)), field="spin")
-    tree = Tree([replace(first, joint=Joint(prescribed=drive, axis=first.joint.axis, slide=first.joint.slide,
-                                            slide_axis=first.joint.slide_axis)), *bodies[1:]], np.zeros(3))
+    undamped = [replace(b, damping=None) for b in bodies]  # natural frequencies: a damped mode is not divergent
+    tree = Tree([replace(undamped[0], joint=Joint(prescribed=drive, axis=first.joint.axis, slide=first.joint.slide,
+                                                  slide_axis=first.joint.slide_axis)), *undamped[1:]], np.zeros(3))
     n = tree.n
     q, zero = np.zeros(n), np.zeros(n)
     for j, i in tree.joint_index.items():
