@@ -346,10 +346,10 @@ def build_tree_bodies(plan: RunPlan, comm: MPI.Comm, timer: Timer):
         body = build_body(bplan, comm, timer)
         with timer.phase("assembly"):
             corrections = [body.unit_load_form(s) for s in bplan.correction_states]
-            if bplan.load_corrections:
-                corrections += [form for load in bplan.loads if not isinstance(load.at, list)
-                                for kind, forms in zip(("force", "moment"), body.region_unit_loads(load.at, load.name))
-                                if getattr(load, kind) is not None for form in forms]
+            for load in bplan.loads if bplan.load_corrections else ():
+                if not isinstance(load.at, list):  # a point has no finite-element load of its own
+                    forces, moments = body.region_unit_loads(load.at, load.name)
+                    corrections += (forces if load.force is not None else []) + (moments if load.moment is not None else [])
             if corrections:
                 body.add_static_corrections(corrections)
             red = body.reduce(bplan.n_modes, bplan.stiffening_states)
