@@ -349,7 +349,8 @@ def build_tree_bodies(plan: RunPlan, comm: MPI.Comm, timer: Timer):
             for load in bplan.loads if bplan.load_corrections else ():
                 if not isinstance(load.at, list):  # a point has no finite-element load of its own
                     forces, moments = body.region_unit_loads(load.at, load.name)
-                    corrections += (forces if load.force is not None else []) + (moments if load.moment is not None else [])
+                    corrections += [*(forces if load.force is not None else []),
+                                    *(moments if load.moment is not None else [])]
             if corrections:
                 body.add_static_corrections(corrections)
             red = body.reduce(bplan.n_modes, bplan.stiffening_states)
