@@ -16,7 +16,8 @@ Voigt notation
 --------------
 Stresses and strains are written as vectors with **engineering shear strains**
 (``gamma_ij = 2 eps_ij``), so that ``sigma = D @ eps`` and the strain energy density is
-``0.5 * eps @ D @ eps``.  Component order:
+``0.5 * eps @ D @ eps``.  The model is a :class:`~flexcreep.materials.tensors.StressLayout`
+(or its name); :meth:`IsotropicElastic.D` is in its element components:
 
 * 2-D models (``"plane_stress"``, ``"plane_strain"``): ``(xx, yy, xy)``;
 * ``"3d"``: ``(xx, yy, zz, yz, xz, xy)``.
@@ -30,12 +31,14 @@ from typing import Literal
 
 import numpy as np
 
+from .tensors import LAYOUTS, StressLayout, isotropic_D, stress_layout
+
 __all__ = ["IsotropicElastic", "ElasticModel", "ELASTIC_MODELS"]
 
-ElasticModel = Literal["plane_stress", "plane_strain", "3d"]
-"""Names of the kinematic models accepted by :meth:`IsotropicElastic.D`."""
+ElasticModel = Literal["plane_stress", "plane_strain", "3d"] | StressLayout
+"""A kinematic model accepted by :meth:`IsotropicElastic.D`: a layout or its name."""
 
-ELASTIC_MODELS: tuple[str, ...] = ("plane_stress", "plane_strain", "3d")
+ELASTIC_MODELS: tuple[str, ...] = tuple(LAYOUTS)
 """All accepted model names, in the order they are listed in error messages."""
 
 
@@ -151,11 +154,12 @@ class IsotropicElastic:
 
     # ------------------------------------------------------------ constitutive
     @staticmethod
-    def _check_model(model: str) -> str:
-        if model not in ELASTIC_MODELS:
+    def _layout(model: ElasticModel) -> StressLayout:
+        try:
+            return stress_layout(model)
+        except ValueError:
             allowed = ", ".join(repr(m) for m in ELASTIC_MODELS)
-            raise ValueError(f"unknown elastic model {model!r}: allowed models are {allowed}")
-        return model
+            raise ValueError(f"unknown elastic model {model!r}: allowed models are {allowed}") from None
 
     def lame_parameters(self, model: ElasticModel) -> tuple[float, float]:
         """Lamé pair ``(lam, mu)`` [Pa] for the tensor form of the given model.
@@ -176,9 +180,9 @@ class IsotropicElastic:
         ValueError
             If ``model`` is not one of ``"plane_stress"``, ``"plane_strain"``, ``"3d"``.
         """
-        self._check_model(model)
+        layout = self._layout(model)
         mu = self.shear_modulus
-        if model == "plane_stress":
+        if layout.out_of_plane == "stress":
             # Equal to 2*lambda*mu/(lambda + 2*mu); this form stays finite as nu -> 0.5.
             lam = self.E * self.nu / (1.0 - self.nu**2)
         else:
@@ -216,13 +220,6 @@ class IsotropicElastic:
         ValueError
             If ``model`` is not one of ``"plane_stress"``, ``"plane_strain"``, ``"3d"``.
         """
-        self._check_model(model)
-        lam, mu = self.lame_parameters(model)
-        ndim_normal = 3 if model == "3d" else 2
-        nshear = 3 if model == "3d" else 1
-        size = ndim_normal + nshear
-        D = np.zeros((size, size), dtype=np.float64)
-        D[:ndim_normal, :ndim_normal] = lam
-        D[np.arange(ndim_normal), np.arange(ndim_normal)] = lam + 2.0 * mu
-        D[np.arange(ndim_normal, size), np.arange(ndim_normal, size)] = mu
-        return D
+        layout = self._layout(model)
+        lam, mu = self.lame_parameters(layout)
+        return isotropic_D(lam, mu, layout.full_layout)[np.ix_(layout.inplane, layout.inplane)]

@@ -1,26 +1,32 @@
-"""Voigt-vector helpers for the return-mapping layer (mesh-free, numpy only).
+"""Stress layouts and Voigt-vector helpers at quadrature points (mesh-free, numpy only).
 
 Every function is vectorised over a leading axis of quadrature points: a stress or
 strain is an array of shape ``(N, ncomp)`` (a single ``(ncomp,)`` vector is accepted and
 treated as ``N = 1`` where noted), a scalar field has shape ``(N,)``.
 
-Layouts
--------
-Two *full* layouts carry every component that an isotropic creep/plasticity update
-needs:
+Stress layouts
+--------------
+A kinematic model is one :class:`StressLayout` object -- :data:`THREE_D`,
+:data:`PLANE_STRAIN`, :data:`PLANE_STRESS` -- found by name with :func:`stress_layout`
+(the one place where the names ``"3d"``, ``"plane_strain"``, ``"plane_stress"`` are read).
+It says which components the finite elements carry (:attr:`StressLayout.components`),
+which ones a point update carries (:attr:`StressLayout.full`: every component an isotropic
+creep/plasticity update needs), and how the out-of-plane normal is treated:
 
-* ``"3d"`` -- 6 components ``(xx, yy, zz, yz, xz, xy)`` (the order of
-  :meth:`flexcreep.materials.elastic.IsotropicElastic.D`);
-* ``"plane_strain"`` -- 4 components ``(xx, yy, zz, xy)``.  The out-of-plane normal
-  component is *kept*: in plane strain the total strain ``eps_zz`` is zero, but the stress
-  ``sigma_zz`` and the creep strain ``eps_c,zz`` are not.  The same 4-component layout is
-  used internally for plane stress (there ``sigma_zz = 0`` and ``eps_zz`` is unknown),
-  see :mod:`flexcreep.materials.return_mapping`.  Transverse shears ``yz, xz`` vanish
-  identically in both 2-D models, so they are not stored.
+* ``"3d"`` -- 6 components ``(xx, yy, zz, yz, xz, xy)`` everywhere (the order of
+  :meth:`flexcreep.materials.elastic.IsotropicElastic.D`); nothing is out of plane.
+* ``"plane_strain"`` -- the elements carry ``(xx, yy, xy)``, a point ``(xx, yy, zz, xy)``:
+  the total strain ``eps_zz`` is prescribed (zero; a non-zero value is generalised plane
+  strain) and the stress ``sigma_zz`` and the creep strain ``eps_c,zz`` are not zero.
+* ``"plane_stress"`` -- elements and the point update's input and output carry
+  ``(xx, yy, xy)``; ``sigma_zz = 0`` and the strain ``eps_zz`` is an unknown of the
+  update, which works internally on the full ``(xx, yy, zz, xy)`` layout.
 
-The in-plane subset ``(xx, yy, xy)`` -- the 3-component layout of the 2-D finite-element
-links and of ``IsotropicElastic.D("plane_stress" | "plane_strain")`` -- is obtained with
-:data:`INPLANE` (indices ``[0, 1, 3]`` of the 4-component layout).
+Transverse shears ``yz, xz`` vanish identically in both 2-D models, so they are not
+stored.  The in-plane subset ``(xx, yy, xy)`` is :data:`INPLANE` (indices ``[0, 1, 3]`` of
+the 4-component layout).  The functions below that work on full layouts take a layout or
+its name and accept ``"3d"`` and ``"plane_strain"`` (the 4-component layout of both 2-D
+models).
 
 Conventions
 -----------
@@ -42,13 +48,18 @@ gradient is a *strain-like* (engineering) vector: ``d eps_c = dp * n`` with ``n`
 
 from __future__ import annotations
 
-from typing import Literal
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 __all__ = [
-    "FULL_MODELS",
-    "COMPONENTS",
+    "StressLayout",
+    "THREE_D",
+    "PLANE_STRAIN",
+    "PLANE_STRESS",
+    "LAYOUTS",
+    "stress_layout",
     "INPLANE",
     "ncomp",
     "shear_mask",
@@ -66,37 +77,162 @@ __all__ = [
     "condense",
 ]
 
-FullModel = Literal["3d", "plane_strain"]
+_NORMAL = 3  # both full layouts start with the three normal components
+_OUT_OF_PLANE = ("none", "strain", "stress")
+_INDEX = {"xx": (0, 0), "yy": (1, 1), "zz": (2, 2), "yz": (1, 2), "xz": (0, 2), "xy": (0, 1)}
 
-FULL_MODELS: tuple[str, ...] = ("3d", "plane_strain")
-"""Models with a full Voigt layout (all components that an isotropic update needs)."""
 
-COMPONENTS: dict[str, tuple[str, ...]] = {
-    "3d": ("xx", "yy", "zz", "yz", "xz", "xy"),
-    "plane_strain": ("xx", "yy", "zz", "xy"),
-    "plane_stress": ("xx", "yy", "xy"),
-}
-"""Component names per model.  ``"plane_stress"`` lists its *external* (in-plane) layout."""
+@dataclass(frozen=True, eq=False)
+class StressLayout:
+    """The stress state of a kinematic model (module docstring); use the three instances.
 
-INPLANE = np.array([0, 1, 3])
+    Parameters
+    ----------
+    name:
+        ``"3d"``, ``"plane_strain"`` or ``"plane_stress"``.
+    components:
+        Voigt components of the finite elements (6 in 3-D, ``(xx, yy, xy)`` in 2-D).
+    full:
+        Voigt components of a point update (6 in 3-D, ``(xx, yy, zz, xy)`` in 2-D).
+    out_of_plane:
+        ``"none"`` (3-D), ``"strain"`` (``eps_zz`` prescribed, ``sigma_zz`` follows) or
+        ``"stress"`` (``sigma_zz = 0``, ``eps_zz`` follows).
+    """
+
+    name: str
+    components: tuple[str, ...]
+    full: tuple[str, ...]
+    out_of_plane: str
+
+    def __post_init__(self) -> None:
+        if self.out_of_plane not in _OUT_OF_PLANE:
+            raise ValueError(f"out_of_plane = {self.out_of_plane!r} is not allowed: need one of {_OUT_OF_PLANE}")
+        inplane = np.array([self.full.index(c) for c in self.components])
+        inplane.flags.writeable = False
+        object.__setattr__(self, "inplane", inplane)
+
+    def __repr__(self) -> str:
+        return f"StressLayout({self.name!r})"
+
+    def __str__(self) -> str:
+        return self.name
+
+    @property
+    def dim(self) -> int:
+        """Spatial dimension of the elements (3 or 2)."""
+        return 3 if self.out_of_plane == "none" else 2
+
+    @property
+    def n(self) -> int:
+        """Number of element components (6 or 3)."""
+        return len(self.components)
+
+    @property
+    def n_full(self) -> int:
+        """Number of full (point-update) components (6 or 4)."""
+        return len(self.full)
+
+    @property
+    def point(self) -> tuple[str, ...]:
+        """Components of the strain a point update takes and of the stress it returns: the
+        full layout, but the in-plane ones in plane stress (where ``eps_zz`` is unknown)."""
+        return self.components if self.out_of_plane == "stress" else self.full
+
+    @property
+    def full_layout(self) -> StressLayout:
+        """The layout whose point components are this one's full components (3-D itself,
+        :data:`PLANE_STRAIN` for both 2-D models): what the full-layout functions take."""
+        return THREE_D if self.out_of_plane == "none" else PLANE_STRAIN
+
+    @property
+    def pairs(self) -> tuple[tuple[int, int], ...]:
+        """Tensor indices ``(i, j)`` of the full components."""
+        return tuple(_INDEX[c] for c in self.full)
+
+    def complete(self, stress: np.ndarray, zz: Any = None) -> np.ndarray:
+        """A stress in the full layout: full stresses are returned as they are; element
+        (in-plane) stresses get ``sigma_zz = zz``, which is 0 in plane stress and must be
+        given in plane strain (where it is not zero)."""
+        a = np.asarray(stress, dtype=np.float64)
+        if a.shape[-1] == self.n_full:
+            return a
+        if a.shape[-1] != self.n:
+            raise ValueError(f"stress of shape {a.shape} is not allowed for {self.name}: need "
+                             f"components {self.components} or {self.full}")
+        if zz is None and self.out_of_plane == "strain":
+            raise ValueError("plane_strain: the in-plane stress needs sigma_zz (zz) to be completed")
+        out = np.zeros(a.shape[:-1] + (self.n_full,))
+        out[..., self.inplane] = a
+        if zz is not None:
+            out[..., 2] = zz
+        return out
+
+    def von_mises(self, stress: np.ndarray, zz: Any = None) -> np.ndarray:
+        """Von Mises stress (Eq. 29) of stresses in the full or the element layout (the
+        latter completed by :meth:`complete`), shape ``(N,)``."""
+        return von_mises(self.complete(stress, zz), self.full_layout)
+
+    def normal_factor(self, nu: float) -> float:
+        """Element-layout eigenstrain of a unit isotropic normal strain, per normal component:
+        1, or ``1 + nu`` in plane strain (the blocked ``eps_zz`` stresses the plane like an
+        in-plane strain ``nu``)."""
+        return 1.0 + nu if self.out_of_plane == "strain" else 1.0
+
+    def normal_eigenstrain(self, nu: float, value: np.ndarray) -> np.ndarray:
+        """Element-layout eigenstrain ``(N, n)`` of isotropic normal strains ``value`` ``(N,)``
+        (e.g. the thermal strain ``alpha dT``): ``3d`` ``(1, 1, 1, 0, 0, 0)``,
+        ``plane_stress`` ``(1, 1, 0)``, ``plane_strain`` ``(1 + nu)(1, 1, 0)``."""
+        unit = self.normal_factor(nu) * np.array([c in ("xx", "yy", "zz") for c in self.components], dtype=float)
+        return np.asarray(value, dtype=float)[:, None] * unit
+
+    def fe_eigenstrain(self, strain: np.ndarray, nu: float) -> np.ndarray:
+        """A full-layout eigenstrain (e.g. the creep strain of a point update) as the element
+        layout's eigenstrain: its in-plane part, and in plane strain the out-of-plane part
+        folded in (with ``eps_zz = 0`` it stresses the plane like ``nu eps_zz (1, 1, 0)``)."""
+        full = np.asarray(strain, dtype=np.float64)
+        eps = full[:, self.inplane]
+        if self.out_of_plane == "strain":
+            eps[:, :2] += nu * full[:, [2]]
+        return eps
+
+
+THREE_D = StressLayout("3d", ("xx", "yy", "zz", "yz", "xz", "xy"), ("xx", "yy", "zz", "yz", "xz", "xy"), "none")
+PLANE_STRAIN = StressLayout("plane_strain", ("xx", "yy", "xy"), ("xx", "yy", "zz", "xy"), "strain")
+PLANE_STRESS = StressLayout("plane_stress", ("xx", "yy", "xy"), ("xx", "yy", "zz", "xy"), "stress")
+
+LAYOUTS: dict[str, StressLayout] = {la.name: la for la in (THREE_D, PLANE_STRAIN, PLANE_STRESS)}
+"""The three layouts by name."""
+
+INPLANE = PLANE_STRAIN.inplane
 """Indices of ``(xx, yy, xy)`` inside the 4-component ``"plane_strain"`` layout."""
 
-_NORMAL = 3  # both full layouts start with the three normal components
+
+def stress_layout(model: Any, field: str = "model") -> StressLayout:
+    """The :class:`StressLayout` of a name (or the layout itself); an unknown name raises
+    ``ValueError`` naming ``field``, the value and the allowed names."""
+    if isinstance(model, StressLayout):
+        return model
+    layout = LAYOUTS.get(model) if isinstance(model, str) else None
+    if layout is None:
+        allowed = ", ".join(repr(m) for m in LAYOUTS)
+        raise ValueError(f"{field} = {model!r} is not allowed: need one of {allowed}")
+    return layout
 
 
-def _check_model(model: str) -> str:
-    if model not in FULL_MODELS:
-        allowed = ", ".join(repr(m) for m in FULL_MODELS)
-        raise ValueError(f"model = {model!r} is not allowed: need one of {allowed}")
-    return model
+def _full(model: Any) -> StressLayout:
+    """The layout of a full-layout function: ``"3d"`` or ``"plane_strain"`` (or the object)."""
+    layout = LAYOUTS.get(model) if isinstance(model, str) else model
+    if not (isinstance(layout, StressLayout) and layout.point == layout.full):
+        raise ValueError(f"model = {model!r} is not allowed: need one of '3d', 'plane_strain' (a full layout)")
+    return layout
 
 
-def ncomp(model: str) -> int:
+def ncomp(model: Any) -> int:
     """Number of Voigt components of a full layout: 6 (``"3d"``) or 4 (``"plane_strain"``)."""
-    return len(COMPONENTS[_check_model(model)])
+    return _full(model).n_full
 
 
-def shear_mask(model: str) -> np.ndarray:
+def shear_mask(model: Any) -> np.ndarray:
     """Boolean mask of the shear components of the layout."""
     n = ncomp(model)
     mask = np.zeros(n, dtype=bool)
@@ -104,43 +240,43 @@ def shear_mask(model: str) -> np.ndarray:
     return mask
 
 
-def identity(model: str) -> np.ndarray:
+def identity(model: Any) -> np.ndarray:
     """Voigt vector of the second-order identity: ones on the normal components."""
     return (~shear_mask(model)).astype(np.float64)
 
 
-def _as_points(v: np.ndarray, model: str) -> np.ndarray:
+def _as_points(v: np.ndarray, model: Any) -> np.ndarray:
     a = np.asarray(v, dtype=np.float64)
-    n = ncomp(model)
-    if a.shape[-1:] != (n,):
+    layout = _full(model)
+    if a.shape[-1:] != (layout.n_full,):
         raise ValueError(
-            f"Voigt array of shape {a.shape} is not allowed for model {model!r}: "
-            f"need shape (N, {n}) with components {COMPONENTS[model]}"
+            f"Voigt array of shape {a.shape} is not allowed for model {layout.name!r}: "
+            f"need shape (N, {layout.n_full}) with components {layout.full}"
         )
     return a
 
 
-def to_engineering(v: np.ndarray, model: str) -> np.ndarray:
+def to_engineering(v: np.ndarray, model: Any) -> np.ndarray:
     """Tensor-convention Voigt vector -> engineering convention (shear entries doubled)."""
     a = _as_points(v, model).copy()
     a[..., _NORMAL:] *= 2.0
     return a
 
 
-def to_tensor(v: np.ndarray, model: str) -> np.ndarray:
+def to_tensor(v: np.ndarray, model: Any) -> np.ndarray:
     """Engineering-convention Voigt vector -> tensor convention (shear entries halved)."""
     a = _as_points(v, model).copy()
     a[..., _NORMAL:] *= 0.5
     return a
 
 
-def trace(v: np.ndarray, model: str) -> np.ndarray:
+def trace(v: np.ndarray, model: Any) -> np.ndarray:
     """Trace (sum of the normal components) of a Voigt vector, shape ``(N,)``."""
     a = _as_points(v, model)
     return a[..., 0] + a[..., 1] + a[..., 2]
 
 
-def deviator(stress: np.ndarray, model: str) -> np.ndarray:
+def deviator(stress: np.ndarray, model: Any) -> np.ndarray:
     """Deviator ``s = sigma - tr(sigma)/3 I`` (paper Eq. 30) of stress-like Voigt vectors.
 
     Works equally for strain-like vectors (shear entries are left unchanged).
@@ -156,7 +292,7 @@ def _ss(s: np.ndarray) -> np.ndarray:
     return np.sum(s[..., :_NORMAL] ** 2, axis=-1) + 2.0 * np.sum(s[..., _NORMAL:] ** 2, axis=-1)
 
 
-def von_mises(stress: np.ndarray, model: str) -> np.ndarray:
+def von_mises(stress: np.ndarray, model: Any) -> np.ndarray:
     """Von Mises equivalent stress ``sigma_bar = sqrt(3/2 s:s)`` [same unit as stress].
 
     Identical to the paper's Eq. 29,
@@ -167,7 +303,7 @@ def von_mises(stress: np.ndarray, model: str) -> np.ndarray:
 
 
 def flow_direction(
-    stress: np.ndarray, model: str, *, engineering: bool = True
+    stress: np.ndarray, model: Any, *, engineering: bool = True
 ) -> tuple[np.ndarray, np.ndarray]:
     """Prandtl--Reuss direction ``n = 3 s / (2 sigma_bar)`` (paper Eq. 31) and ``sigma_bar``.
 
@@ -199,7 +335,7 @@ def flow_direction(
     return n, sbar
 
 
-def deviatoric_projector(model: str) -> np.ndarray:
+def deviatoric_projector(model: Any) -> np.ndarray:
     """Matrix ``P`` with ``P @ eps = dev(eps)`` in tensor components, ``eps`` engineering.
 
     So ``2 G P`` maps an engineering strain to the deviatoric stress; normal block
@@ -213,7 +349,7 @@ def deviatoric_projector(model: str) -> np.ndarray:
     return P
 
 
-def isotropic_D(lam: float, mu: float, model: str) -> np.ndarray:
+def isotropic_D(lam: float, mu: float, model: Any) -> np.ndarray:
     """Isotropic elasticity matrix of a full layout (engineering shear strains) [Pa].
 
     ``sigma = lam tr(eps) I + 2 mu eps``; for ``"3d"`` identical to
@@ -228,13 +364,7 @@ def isotropic_D(lam: float, mu: float, model: str) -> np.ndarray:
     return D
 
 
-_PAIRS = {
-    "3d": ((0, 0), (1, 1), (2, 2), (1, 2), (0, 2), (0, 1)),
-    "plane_strain": ((0, 0), (1, 1), (2, 2), (0, 1)),
-}
-
-
-def to_matrix(v: np.ndarray, model: str, *, engineering: bool = False) -> np.ndarray:
+def to_matrix(v: np.ndarray, model: Any, *, engineering: bool = False) -> np.ndarray:
     """Voigt vectors ``(N, ncomp)`` -> symmetric 3x3 tensors ``(N, 3, 3)``.
 
     ``engineering=True`` for strain-like input (shear entries are halved).
@@ -242,21 +372,21 @@ def to_matrix(v: np.ndarray, model: str, *, engineering: bool = False) -> np.nda
     a = _as_points(v, model)
     out = np.zeros(a.shape[:-1] + (3, 3))
     f = 0.5 if engineering else 1.0
-    for c, (i, j) in enumerate(_PAIRS[model]):
+    for c, (i, j) in enumerate(_full(model).pairs):
         val = a[..., c] if i == j else f * a[..., c]
         out[..., i, j] = val
         out[..., j, i] = val
     return out
 
 
-def from_matrix(m: np.ndarray, model: str, *, engineering: bool = False) -> np.ndarray:
+def from_matrix(m: np.ndarray, model: Any, *, engineering: bool = False) -> np.ndarray:
     """Symmetric tensors ``(N, 3, 3)`` -> Voigt vectors (shears doubled if ``engineering``).
 
     For ``"plane_strain"`` the transverse shears ``yz, xz`` are dropped.
     """
     m = np.asarray(m, dtype=np.float64)
     f = 2.0 if engineering else 1.0
-    cols = [m[..., i, j] if i == j else f * m[..., i, j] for (i, j) in _PAIRS[_check_model(model)]]
+    cols = [m[..., i, j] if i == j else f * m[..., i, j] for (i, j) in _full(model).pairs]
     return np.stack(cols, axis=-1)
 
 

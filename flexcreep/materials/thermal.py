@@ -27,24 +27,18 @@ import numpy as np
 import sympy
 from sympy.parsing.sympy_parser import parse_expr, standard_transformations
 
+from .tensors import stress_layout
+
 _FUNCTIONS = ("sin", "cos", "exp", "log", "sqrt", "tanh", "Abs", "Min", "Max", "pi")
 KINDS = ("uniform", "linear", "expression", "samples")
 _MIN_ROWS = 2  # a table needs at least this many (T, value) rows
 _SYMBOLS = {name: sympy.Symbol(name, real=True) for name in ("x", "y", "z", "t")}
 
 
-def normal_eigenstrain(model: str, nu: float, value: np.ndarray) -> np.ndarray:
-    """Voigt eigenstrain (N, ncomp) of an isotropic normal strain ``value`` (N,)."""
-    value = np.asarray(value, dtype=float)
-    if model == "3d":
-        unit = np.array([1.0, 1.0, 1.0, 0.0, 0.0, 0.0])
-    elif model == "plane_stress":
-        unit = np.array([1.0, 1.0, 0.0])
-    elif model == "plane_strain":
-        unit = (1.0 + nu) * np.array([1.0, 1.0, 0.0])
-    else:
-        raise ValueError(f"model = {model!r} is not allowed: need plane_stress, plane_strain or 3d")
-    return value[:, None] * unit
+def normal_eigenstrain(model, nu: float, value: np.ndarray) -> np.ndarray:
+    """Voigt eigenstrain (N, ncomp) of an isotropic normal strain ``value`` (N,) in the element
+    layout of ``model`` (a :class:`~flexcreep.materials.tensors.StressLayout` or its name)."""
+    return stress_layout(model).normal_eigenstrain(nu, value)
 
 
 @dataclass(frozen=True)
