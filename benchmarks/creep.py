@@ -51,7 +51,7 @@ from flexcreep.coupling.run import Timer, build_body, run  # noqa: E402
 from flexcreep.fem.nodal import NodalStatics  # noqa: E402
 from flexcreep.fem.quadrature import QuadratureBridge  # noqa: E402
 from flexcreep.io.probes import read_csv  # noqa: E402
-from flexcreep.materials.return_mapping import CreepState  # noqa: E402
+from flexcreep.materials.material import CreepState  # noqa: E402
 from flexcreep.scene.builder import build  # noqa: E402
 from flexcreep.scene.schema import load  # noqa: E402
 

@@ -1,6 +1,6 @@
 """Creep that keeps evolving during the dynamic phase of a modal body (staggered coupling).
 
-After each accepted time step the creep engine (materials.return_mapping) advances the
+After each accepted time step the creep material (materials.material.CreepState) advances the
 creep strain at the quadrature points over the step, implicitly (backward Euler) at the
 step's converged modal strain ε = Σ BΦ_k η_k (the engine subtracts the thermal strain),
 and commits it; the modal creep load Φᵀ f_c = Σ w (BΦ)ᵀ D ε_c (Eq. 85) of the committed
@@ -14,9 +14,8 @@ import numpy as np
 from mpi4py import MPI
 
 from flexcreep.coupling.eigenstrains import Eigenstrains
-from flexcreep.coupling.phases import fe_eigenstrain
 from flexcreep.fem.nodal import on_every_rank
-from flexcreep.materials.return_mapping import CreepState
+from flexcreep.materials.material import CreepState
 
 
 class DynamicCreep:
@@ -45,7 +44,7 @@ class DynamicCreep:
         self.p_max = self._p_max()
 
     def _fe_creep_strain(self) -> np.ndarray:
-        return fe_eigenstrain(self.state.creep_strain, self.eigen.model, self.eigen.material.nu)
+        return self.eigen.layout.fe_eigenstrain(self.state.creep_strain, self.eigen.material.nu)
 
     def _p_max(self) -> float:
         """The largest equivalent creep strain over all ranks."""

@@ -11,8 +11,9 @@ from __future__ import annotations
 import numpy as np
 
 from flexcreep.fem.quadrature import QuadratureBridge
-from flexcreep.materials.tensors import von_mises
-from flexcreep.materials.thermal import PropertyTable, TemperatureField, normal_eigenstrain, thermal_strain
+from flexcreep.materials.material import PointElasticity
+from flexcreep.materials.tensors import stress_layout
+from flexcreep.materials.thermal import PropertyTable, TemperatureField, thermal_strain
 
 
 class Eigenstrains:
@@ -21,13 +22,13 @@ class Eigenstrains:
                  frozen: np.ndarray | None = None, alpha_table: PropertyTable | None = None):
         """``frozen``: an eigenstrain fixed in time at the points (e.g. the creep strain
         left by a creep phase), in the element model's layout (dynamic creep updates it
-        after every step). ``alpha_table``: the instantaneous α(T) (None: material.alpha)."""
+        after every step). ``alpha_table``: the instantaneous α(T) (None: material.alpha).
+        ``model``: the element model's StressLayout (or its name)."""
         self.bridge = bridge
         self.material = material
-        self.model = model
-        self.D = material.D(model)
+        self.layout = stress_layout(model)
+        self.elasticity = PointElasticity(material, bridge.n_points, bridge.modulus)
         self.alpha_table = alpha_table
-        self.modulus = np.full(bridge.n_points, material.E) if bridge.modulus is None else bridge.modulus
         self.temperature = temperature
         self.thermal_shock = thermal_shock
         self._volume = bridge.comm.allreduce(bridge.weights.sum())
@@ -47,13 +48,13 @@ class Eigenstrains:
 
     def thermal_strain(self, t: float) -> np.ndarray:
         """The thermal part of ε* at the points, (N, ncomp) (zero without a temperature)."""
-        eps = np.zeros((self.bridge.n_points, self.D.shape[0]))
+        eps = np.zeros((self.bridge.n_points, self.layout.n))
         if self.temperature is not None:
             T = self.temperature_at(t)
             if self.thermal_shock:  # Eq. 15 adds ε_th(T_av) − ε_th(T): the strain of T_av
                 T = np.full_like(T, self.bridge.comm.allreduce(self.bridge.weights @ T) / self._volume)
             eps_th = thermal_strain(T, self.temperature.reference, self.material.alpha, self.alpha_table)
-            eps += normal_eigenstrain(self.model, self.material.nu, eps_th)
+            eps += self.layout.normal_eigenstrain(self.material.nu, eps_th)
         return eps
 
     def strain(self, t: float) -> np.ndarray:
@@ -63,7 +64,7 @@ class Eigenstrains:
 
     def eigenstress(self, strain: np.ndarray) -> np.ndarray:
         """D(X) ε at the points, (N, ncomp)."""
-        return (strain @ self.D.T) * (self.modulus / self.material.E)[:, None]
+        return self.elasticity.stress(strain, self.layout)
 
     def load(self, t: float) -> np.ndarray:
         """Φᵀ f_T: the generalized force of ε* on the modal coordinates."""
@@ -78,18 +79,7 @@ class Eigenstrains:
         eigenstrain, which the element model folds in-plane as (1 + ν) α ΔT)."""
         sigma = self.stress(t, eta)
         zz = None
-        if self.model == "plane_strain":
-            zz = self.material.nu * (sigma[:, 0] + sigma[:, 1]) - self.modulus * self.strain(t)[:, 0] / (
+        if self.layout.out_of_plane == "strain":
+            zz = self.material.nu * (sigma[:, 0] + sigma[:, 1]) - self.elasticity.modulus * self.strain(t)[:, 0] / (
                 1 + self.material.nu)
-        return equivalent_stress(sigma, zz)
-
-
-def equivalent_stress(sigma: np.ndarray, zz: np.ndarray | None = None) -> np.ndarray:
-    """Von Mises stress of stress vectors in any layout: 3-D (6), full plane (xx, yy, zz, xy),
-    or in-plane (xx, yy, xy) completed with σ_zz = ``zz`` (0: plane stress)."""
-    if sigma.shape[1] == 6:
-        return von_mises(sigma, "3d")
-    if sigma.shape[1] == 4:
-        return von_mises(sigma, "plane_strain")
-    zz = np.zeros(len(sigma)) if zz is None else zz
-    return von_mises(np.column_stack([sigma[:, 0], sigma[:, 1], zz, sigma[:, 2]]), "plane_strain")
+        return self.layout.von_mises(sigma, zz)

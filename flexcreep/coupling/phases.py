@@ -1,9 +1,9 @@
 """The quasi-static creep phase: a link held at a pose creeps for hours to years.
 
 The link is solved on its full nodal coordinates (fem.nodal): at every step the creep
-engine (materials.return_mapping) updates stress, creep strain and consistent tangent at
-the quadrature points, and Newton restores equilibrium with gravity at the held pose and
-the thermal eigenstrain. Steps adapt to the largest equivalent creep-strain increment:
+material (materials.material.CreepState, on the engine of materials.radial_return) updates
+stress, creep strain and consistent tangent at the quadrature points, and Newton restores
+equilibrium with gravity at the held pose and the thermal eigenstrain. Steps adapt to the largest equivalent creep-strain increment:
 a step whose increment exceeds the target, or whose Newton fails, is reverted and cut;
 small increments let the step grow (at most 2× per step). The final creep strain then
 loads the dynamic phase as an eigenstrain (Eq. 12, f_T with ε_c): frozen, or evolving
@@ -19,11 +19,9 @@ import numpy as np
 from mpi4py import MPI
 from petsc4py import PETSc
 
-from flexcreep.coupling.eigenstrains import equivalent_stress
 from flexcreep.fem.nodal import NewtonFailure, NodalStatics, on_every_rank
 from flexcreep.io.probes import ProbeSeries
-from flexcreep.materials.return_mapping import CreepState
-from flexcreep.materials.tensors import INPLANE
+from flexcreep.materials.material import CreepState
 from flexcreep.multibody.system import rotation_z
 
 
@@ -41,18 +39,6 @@ class CreepResult:
     steps: int
     rejected: int
     t_final: float
-
-
-def fe_eigenstrain(creep_strain: np.ndarray, model: str, nu: float) -> np.ndarray:
-    """The creep strain as an eigenstrain of the element model's (in-plane) layout. Plane
-    strain folds the out-of-plane creep strain in: with ε_zz = 0 it stresses the plane
-    like an in-plane eigenstrain ν ε_c,zz (1, 1, 0)."""
-    if model == "3d":
-        return creep_strain.copy()
-    eps = creep_strain[:, INPLANE].copy()
-    if model == "plane_strain":
-        eps[:, :2] += nu * creep_strain[:, [2]]
-    return eps
 
 
 def held_gravity_load(body, gravity, pose: float):
@@ -80,7 +66,7 @@ def creep_phase(body, bridge, eigen, plan, phase, external, bcs=None, progress: 
     def record(t, dt):
         tip = body.tip_average(statics.u)[: body.dim]
         p_max = comm.allreduce(float(state.p.max(initial=0.0)), op=MPI.MAX)
-        vm = comm.allreduce(float(equivalent_stress(state.stress).max(initial=0.0)), op=MPI.MAX)
+        vm = comm.allreduce(float(state.layout.von_mises(state.stress).max(initial=0.0)), op=MPI.MAX)
         history.record(t, [*tip, p_max, vm, dt])
 
     solve(0.0, 0.0)  # elastic equilibrium at the start of creep
@@ -121,7 +107,7 @@ def creep_phase(body, bridge, eigen, plan, phase, external, bcs=None, progress: 
     except CreepPhaseFailed as err:
         err.history = history
         raise
-    return CreepResult(fe_eigenstrain(state.creep_strain, model, material.nu), state.stress.copy(), statics, state,
+    return CreepResult(model.fe_eigenstrain(state.creep_strain, material.nu), state.stress.copy(), statics, state,
                        history, steps, rejected, t)
 
 
@@ -134,4 +120,4 @@ def creep_increment_load(result: CreepResult, eigen, dt: float) -> PETSc.Vec:
                   eigen.temperature_at(t))
     increment = state.trial.creep_strain - state.creep_strain
     state.revert()
-    return result.statics.load_vector(eigen.eigenstress(fe_eigenstrain(increment, eigen.model, eigen.material.nu)))
+    return result.statics.load_vector(eigen.eigenstress(eigen.layout.fe_eigenstrain(increment, eigen.material.nu)))

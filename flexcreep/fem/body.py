@@ -22,6 +22,7 @@ from slepc4py import SLEPc
 from flexcreep.fem import _compat
 from flexcreep.fem.mesh import JOINT_TAG, TIP_TAG, LinkGeometry, LinkMesh
 from flexcreep.materials.elastic import IsotropicElastic
+from flexcreep.materials.tensors import THREE_D, StressLayout, stress_layout
 from flexcreep.materials.thermal import PropertyTable, thermal_strain
 from flexcreep.multibody.reduced_body import ReducedBody
 from flexcreep.multibody.stiffening import TIP_LOADS, UNIT_LOADS
@@ -90,9 +91,9 @@ class FlexibleBody:
         return ufl.sym(ufl.grad(u))
 
     @property
-    def element_model(self) -> str:
-        """"3d", or the 2-D stress state ("plane_stress"/"plane_strain")."""
-        return "3d" if self.dim == 3 else self.model.stress_state
+    def element_model(self) -> StressLayout:
+        """The StressLayout of the elements: 3-D, or the 2-D stress state of the model."""
+        return THREE_D if self.dim == 3 else stress_layout(self.model.stress_state, "stress_state")
 
     def stress_of_strain(self, eps):
         material = self.model.material
@@ -107,7 +108,7 @@ class FlexibleBody:
         """σ* = D ε* of an isotropic normal eigenstrain ε* = strain·I (UFL scalar), e.g. the
         thermal strain: the stress a full constraint would carry; its load ∫ σ* : ε(v) is the
         paper's f_T (Eq. 12). Plane strain folds the out-of-plane part in: (1 + ν) strain."""
-        factor = 1.0 + self.model.material.nu if self.element_model == "plane_strain" else 1.0
+        factor = self.element_model.normal_factor(self.model.material.nu)
         return self.stress_of_strain(factor * strain * ufl.Identity(self.dim))
 
     def thermal_stress(self, delta_T):

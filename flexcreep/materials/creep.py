@@ -4,7 +4,7 @@ Paper: Sec. II.A, Eqs. 1--6.  Every law describes the growth of the scalar *equi
 creep strain* ``p`` (the von Mises-conjugate measure, ``dp = sqrt(2/3 d eps_c : d eps_c)``;
 in uniaxial tension ``p = eps_c,xx``) under the von Mises equivalent stress ``sigma``.
 The multiaxial creep strain follows the Prandtl--Reuss rule ``d eps_c = dp * n`` of
-:mod:`flexcreep.materials.return_mapping`.
+:mod:`flexcreep.materials.radial_return`.
 
 The one method the engine needs
 -------------------------------

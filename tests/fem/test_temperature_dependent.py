@@ -26,7 +26,7 @@ from flexcreep.fem.nodal import NodalStatics
 from flexcreep.fem.quadrature import QuadratureBridge
 from flexcreep.materials.creep import Norton
 from flexcreep.materials.elastic import IsotropicElastic
-from flexcreep.materials.return_mapping import CreepState
+from flexcreep.materials.material import CreepState
 from flexcreep.materials.thermal import PropertyTable, TemperatureField, normal_eigenstrain, thermal_strain
 
 E_ROWS = [[300.0, 2.1e11], [500.0, 1.9e11], [700.0, 1.5e11], [900.0, 1.0e11]]

@@ -28,7 +28,7 @@ from flexcreep.materials.creep import (
     RateExpression,
 )
 from flexcreep.materials.elastic import IsotropicElastic
-from flexcreep.materials.return_mapping import CreepState
+from flexcreep.materials.material import CreepState
 
 E, NU = 200e9, 0.3
 MAT = IsotropicElastic(E=E, nu=NU, density=7800.0)

@@ -1,4 +1,4 @@
-"""Implicit creep engine (flexcreep.materials.return_mapping) and Voigt helpers (tensors).
+"""Implicit creep engine (materials.radial_return, materials.material.CreepState) and Voigt helpers (tensors).
 
 Mesh-free, numpy only: consistent tangent against finite differences for every law and
 model, the trial/commit/revert protocol, the elastic limits, plane stress, error
@@ -24,7 +24,8 @@ from flexcreep.materials.creep import (
     RateExpression,
 )
 from flexcreep.materials.elastic import IsotropicElastic
-from flexcreep.materials.return_mapping import CreepSnapshot, CreepState, radial_return
+from flexcreep.materials.material import CreepSnapshot, CreepState
+from flexcreep.materials.radial_return import radial_return
 
 E, NU = 200e9, 0.3
 MAT = IsotropicElastic(E=E, nu=NU, density=7800.0, alpha=12e-6)

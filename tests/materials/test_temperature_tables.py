@@ -9,7 +9,8 @@ from scipy.integrate import quad
 
 from flexcreep.materials.creep import Norton
 from flexcreep.materials.elastic import IsotropicElastic
-from flexcreep.materials.return_mapping import CreepState, radial_return
+from flexcreep.materials.material import CreepState
+from flexcreep.materials.radial_return import radial_return
 from flexcreep.materials.thermal import PropertyTable, TemperatureField, thermal_strain
 
 ALPHA_ROWS = [[250.0, 1.0e-5], [400.0, 1.3e-5], [700.0, 1.9e-5], [900.0, 2.0e-5]]

@@ -131,30 +131,24 @@ scaled strain (``sbar = sbar_tr - 3 G k dp_law`` enters the law).  Default ``k =
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
-from typing import Any, NamedTuple
+from typing import Any, NamedTuple, Protocol
 
 import numpy as np
 
 from . import tensors
-from .creep import CreepLaw, check_temperature
-from .elastic import IsotropicElastic
+from .creep import CreepLaw
+from .tensors import StressLayout
 
 __all__ = [
-    "MODELS",
+    "ReturnModel",
+    "CreepReturn",
     "ReturnResult",
-    "CreepSnapshot",
     "radial_return",
     "plane_stress_return",
-    "CreepState",
 ]
 
-MODELS: tuple[str, ...] = ("3d", "plane_strain", "plane_stress")
-"""Kinematic models of :class:`CreepState`."""
-
 _EPS = np.finfo(np.float64).eps
-
 
 
 class ReturnResult(NamedTuple):
@@ -207,9 +201,10 @@ class _TangentParts(NamedTuple):
 
 
 class _Step(NamedTuple):
-    """One backward-Euler step (internal): its result, the tangent pieces, the von Mises
-    derivative ``phi_s`` of the law at the solution, and the sensitivities of the law's
-    increment ``x = dp / k``: ``x_sbar = d x / d sbar_tr`` and ``x_q = d x / d q_n`` (the
+    """One backward-Euler step (internal): its result, the tangent pieces, the sensitivity
+    ``phi_s = -d r / d sbar_tr`` of the model's increment to the stress at the solution (a
+    creep law's ``d phi / d sigma``), and the sensitivities of the model's increment
+    ``x = dp / k``: ``x_sbar = d x / d sbar_tr`` and ``x_q = d x / d q_n`` (the
     start-of-step hardening variable ``q_n = p_n / k``).  All zero where ``dp = 0``."""
 
     result: ReturnResult
@@ -217,6 +212,57 @@ class _Step(NamedTuple):
     phi_s: np.ndarray
     x_sbar: np.ndarray
     x_q: np.ndarray
+
+
+class ReturnModel(Protocol):
+    """An inelastic mechanism on the engine: the scalar equation of its own increment ``x``.
+
+    The extension point of the engine (module docstring, "Extending the engine").  With the
+    trial von Mises stress ``sbar_tr``, ``c = 3 G k`` and the start-of-step hardening
+    variable ``q_n = p_n / k`` (arrays over the active points), the engine finds the root
+    of ``r(x) = R(x, sbar_tr, p1 = q_n + x, q0 = q_n)`` in ``[0, sbar_tr / c]``; ``r`` must
+    increase with ``x``, be negative at ``x = 0`` where the mechanism is active and
+    positive at ``x = sbar_tr / c`` (the end-of-step stress ``sbar_tr - c x`` is then zero).
+    The material's equivalent increment is ``dp = k x``.
+    """
+
+    k: float
+    """Scale of the material's increment ``dp = k x`` (1 but for dynamic creep)."""
+    label: str
+    """What the mechanism is, for error messages (e.g. ``"creep law Norton"``)."""
+
+    def residual(self, x: np.ndarray, sbar_tr: np.ndarray, c: np.ndarray, q_n: np.ndarray,
+                 t0: Any, t1: Any, T: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``(r, dr/dx, dR/d sbar_tr, dR/d p1)``: the residual, its total derivative and
+        the partials at fixed ``x`` (consistent tangent, sub-step error)."""
+        ...
+
+    def dr_dq0(self, x: np.ndarray, sbar_tr: np.ndarray, c: np.ndarray, q_n: np.ndarray,
+               t0: Any, t1: Any, T: Any) -> np.ndarray:
+        """``dR / d q0`` at the solution: the dependence on the start-of-step ``q_n`` other
+        than through ``p1`` (zero but for a law integrating from ``p0``)."""
+        ...
+
+
+@dataclass(frozen=True)
+class CreepReturn:
+    """A creep law on the engine (:class:`ReturnModel`): ``R = x - phi(sbar_tr - c x, p1; p0 = q0)``
+    with ``phi`` the law's implicit increment (:meth:`CreepLaw.increment`) and ``k`` the
+    dynamic-creep coefficient."""
+
+    law: CreepLaw
+    k: float = 1.0
+
+    @property
+    def label(self) -> str:
+        return f"creep law {type(self.law).__name__}"
+
+    def residual(self, x, sbar_tr, c, q_n, t0, t1, T):
+        phi, ds, dq = self.law.increment(sbar_tr - c * x, q_n + x, t0, t1, T, p0=q_n)
+        return x - phi, 1.0 + c * ds - dq, -ds, -dq
+
+    def dr_dq0(self, x, sbar_tr, c, q_n, t0, t1, T):
+        return -self.law.dphi_dp0(sbar_tr - c * x, q_n + x, t0, t1, T, p0=q_n)
 
 
 def _backward_euler(
@@ -227,17 +273,17 @@ def _backward_euler(
     *,
     G: float | np.ndarray,
     K: float | np.ndarray,
-    law: CreepLaw,
-    model: str,
+    inelastic: ReturnModel,
+    layout: StressLayout,
     T: Any,
-    k: float,
     rtol: float,
     max_iter: int,
     name: str,
     points: np.ndarray | None = None,
 ) -> _Step:
-    """The radial return of one step (module docstring, steps 1--3); ``t0``, ``t1`` floats
-    or per-point arrays.  ``points`` are the indices reported in error messages."""
+    """The radial return of one step (module docstring, steps 1--3) in a full ``layout``;
+    ``t0``, ``t1`` floats or per-point arrays.  ``points`` are the indices reported in error
+    messages."""
     N = ee.shape[0]
     label = (lambda i: int(i)) if points is None else (lambda i: int(points[i]))
     p_n = np.broadcast_to(np.asarray(p_n, dtype=np.float64), (N,))
@@ -258,16 +304,18 @@ def _backward_euler(
 
     G, K = (np.broadcast_to(np.asarray(m, dtype=np.float64), (N,)) for m in (G, K))
     lam = K - 2.0 * G / 3.0
-    D = _pointwise_D(lam, G, model)
+    D = _pointwise_D(lam, G, layout)
     sig_tr = np.einsum("pij,pj->pi", D, ee)
-    s_tr = tensors.deviator(sig_tr, model)
-    n_eng, sbar_tr = tensors.flow_direction(sig_tr, model)
+    s_tr = tensors.deviator(sig_tr, layout)
+    n_eng, sbar_tr = tensors.flow_direction(sig_tr, layout)
+    k = inelastic.k
     c3 = 3.0 * G * k
-    q_n = p_n / k  # the law's own (unscaled) hardening variable
+    q_n = p_n / k  # the model's own (unscaled) hardening variable
 
-    x = np.zeros(N)  # dp_law
-    phi_s = np.zeros(N)
-    phi_p = np.zeros(N)
+    x = np.zeros(N)  # the model's increment, dp / k
+    r_sbar = np.zeros(N)  # partials of the residual at the solution
+    r_p1 = np.zeros(N)
+    r_x = np.ones(N)
     iterations = 0
 
     # A deviator at the rounding level of the trial stress (e.g. a hydrostatic state,
@@ -279,18 +327,15 @@ def _backward_euler(
         def evaluate(idx: np.ndarray, xv: np.ndarray):
             Ti = None if Tarr is None else Tarr[idx]
             with np.errstate(all="ignore"):
-                phi, ds, dq = law.increment(
-                    sbar_tr[idx] - c3[idx] * xv, q_n[idx] + xv, *times(idx), Ti, p0=q_n[idx]
-                )
-                return xv - phi, 1.0 + c3[idx] * ds - dq, ds, dq
+                return inelastic.residual(xv, sbar_tr[idx], c3[idx], q_n[idx], *times(idx), Ti)
 
-        # x = 0: r(0) = -phi(sbar_tr, q_n); no creep where phi <= 0.
+        # x = 0: the model is inactive where r(0) >= 0 (a creep law: phi(sbar_tr, q_n) <= 0).
         r, dr, ds, dq = evaluate(active, np.zeros(active.size))
         if np.any(np.isnan(r)):
             j = _first_bad(np.isnan(r))
             i = int(active[j])
             raise FloatingPointError(
-                f"{name}: creep law {type(law).__name__} returned NaN at point {label(i)}: "
+                f"{name}: {inelastic.label} returned NaN at point {label(i)}: "
                 f"sigma_bar = {sbar_tr[i]!r}, p = {p_n[i]!r}, t0 = {t0a[i]!r}, t1 = {t1a[i]!r}"
             )
         creeping = r < 0.0
@@ -326,15 +371,16 @@ def _backward_euler(
                     polished = xv[conv] - r[conv] / dr[conv]
                 ok = np.isfinite(polished) & (polished >= lo[conv]) & (polished <= hi[conv])
                 x[ic] = np.where(ok, polished, xv[conv])
-                phi_s[ic] = ds[conv]
-                phi_p[ic] = dq[conv]
+                r_x[ic] = dr[conv]
+                r_sbar[ic] = ds[conv]
+                r_p1[ic] = dq[conv]
                 keep = ~conv
                 idx, xv, lo, hi, r, dr = idx[keep], xv[keep], lo[keep], hi[keep], r[keep], dr[keep]
                 dx, dx_old = dx[keep], dx_old[keep]
         if idx.size:
             i, j = int(idx[0]), 0
             raise FloatingPointError(
-                f"{name}: creep Newton iteration did not converge in {max_iter} iterations at "
+                f"{name}: {inelastic.label}: Newton iteration did not converge in {max_iter} iterations at "
                 f"point {label(i)} ({idx.size} point(s) unconverged): sigma_bar_trial = "
                 f"{sbar_tr[i]!r}, p = {p_n[i]!r}, dp = {k * xv[j]!r}, residual = {r[j]!r}, "
                 f"bracket = [{k * lo[j]!r}, {k * hi[j]!r}], t0 = {t0a[i]!r}, t1 = {t1a[i]!r}"
@@ -350,20 +396,20 @@ def _backward_euler(
     # Consistent tangent D_alg = D - a P + b n (x) n (n in tensor components);
     # a = b = 0 exactly where dp = 0, so D_alg = D there.
     on = dp > 0.0
-    phi_p0 = np.zeros(N)
+    r_q0 = np.zeros(N)
     if np.any(on):  # the start-of-step sensitivity (strain-hardening laws integrating from p0)
         io = np.flatnonzero(on)
         with np.errstate(all="ignore"):
-            phi_p0[io] = law.dphi_dp0(sbar[io], q_n[io] + x[io], *times(io),
-                                      None if Tarr is None else Tarr[io], p0=q_n[io])
-    n_t = tensors.to_tensor(n_eng, model)
+            r_q0[io] = inelastic.dr_dq0(x[io], sbar_tr[io], c3[io], q_n[io], *times(io),
+                                        None if Tarr is None else Tarr[io])
+    n_t = tensors.to_tensor(n_eng, layout)
+    phi_s = -r_sbar
     with np.errstate(all="ignore"):
-        denom = 1.0 + c3 * phi_s - phi_p
-        x_sbar = np.where(on, phi_s / denom, 0.0)  # d dp_law / d sbar_tr
-        x_q = np.where(on, (phi_p + phi_p0) / denom, 0.0)  # d dp_law / d q_n
+        x_sbar = np.where(on, phi_s / r_x, 0.0)  # d x / d sbar_tr
+        x_q = np.where(on, -(r_p1 + r_q0) / r_x, 0.0)  # d x / d q_n
         a = np.where(on, 2.0 * G * factor, 0.0)  # 6 G^2 dp / sbar_tr
         b = np.where(on, 4.0 * G * G * (dp / np.where(on, sbar_tr, 1.0) - k * x_sbar), 0.0)
-    parts = _TangentParts(D, tensors.deviatoric_projector(model), a, b, n_t)
+    parts = _TangentParts(D, tensors.deviatoric_projector(layout), a, b, n_t)
 
     finite = np.isfinite(dp) & np.isfinite(a) & np.isfinite(b)
     bad = ~np.all(np.isfinite(stress), axis=1) | ~finite
@@ -372,8 +418,8 @@ def _backward_euler(
         raise FloatingPointError(
             f"{name}: non-finite result at point {label(i)}: stress {_fmt(stress[i])}, "
             f"dp = {dp[i]!r}, "
-            f"sigma_bar_trial = {sbar_tr[i]!r}, d phi/d sigma = {phi_s[i]!r}, "
-            f"d phi/d p = {phi_p[i]!r}"
+            f"sigma_bar_trial = {sbar_tr[i]!r}, d r/d sigma_bar = {r_sbar[i]!r}, "
+            f"d r/d p = {r_p1[i]!r}"
         )
     result = ReturnResult(stress, None, creep_inc, dp, sbar, iterations)
     return _Step(result, parts, phi_s, x_sbar, x_q)
@@ -430,10 +476,9 @@ def radial_return(
         Non-finite input or output at a point, or a point whose Newton iteration does not
         converge (the message names the point index and its values).
     """
-    tensors._check_model(model)
     step = _backward_euler(
-        np.asarray(strain_e_trial, dtype=np.float64), p_n, t0, t1, G=G, K=K, law=law,
-        model=model, T=T, k=k, rtol=rtol, max_iter=max_iter, name=name,
+        np.asarray(strain_e_trial, dtype=np.float64), p_n, t0, t1, G=G, K=K, inelastic=CreepReturn(law, k),
+        layout=tensors._full(model), T=T, rtol=rtol, max_iter=max_iter, name=name,
     )
     return step.result._replace(tangent=step.parts.assemble() if tangent else None)
 
@@ -478,16 +523,15 @@ def _point_update(
     substep_tol: float | None,
     G: float | np.ndarray,
     K: float | np.ndarray,
-    law: CreepLaw,
-    model: str,
+    inelastic: ReturnModel,
+    layout: StressLayout,
     T: Any,
-    k: float,
     rtol: float,
     max_iter: int,
     name: str,
     sizes: np.ndarray | None = None,
 ) -> tuple[ReturnResult, np.ndarray]:
-    """The creep update of a step with error-controlled sub-steps (``"3d"``/``"plane_strain"``).
+    """The update of a step with error-controlled sub-steps in a full ``layout``.
 
     ``mech0``/``mech1``: mechanical strain ``eps - eps_th`` at the start/end of the step
     (linearly interpolated in between), ``creep_n``/``p_n``: the committed creep strain and
@@ -496,7 +540,8 @@ def _point_update(
     ``sizes``, the same sub-steps are taken again without error control (a fixed grid: the
     update is then smooth in the strain, for a local Newton iteration around it).
     """
-    common = dict(law=law, model=model, k=k, rtol=rtol, max_iter=max_iter, name=name)
+    common = dict(inelastic=inelastic, layout=layout, rtol=rtol, max_iter=max_iter, name=name)
+    k = inelastic.k
     N, nc = mech1.shape
     G, K = (np.broadcast_to(np.asarray(m, dtype=np.float64), (N,)) for m in (G, K))
     whole = _backward_euler(mech1 - creep_n, p_n, t0, t1, G=G, K=K, T=T, **common)
@@ -507,7 +552,7 @@ def _point_update(
         return res._replace(tangent=C), single
     c3 = 3.0 * G * k
     D = whole.parts.D
-    sbar0 = tensors.von_mises(np.einsum("pij,pj->pi", D, mech0 - creep_n), model)
+    sbar0 = tensors.von_mises(np.einsum("pij,pj->pi", D, mech0 - creep_n), layout)
     replay = sizes is not None
     if replay:
         redo = np.flatnonzero(sizes[:, 1] > 0.0) if sizes.shape[1] > 1 else np.zeros(0, dtype=int)
@@ -610,17 +655,16 @@ def plane_stress_return(
     *,
     G: float | np.ndarray,
     K: float | np.ndarray,
-    law: CreepLaw,
+    inelastic: ReturnModel,
     mech0: np.ndarray | None = None,
     substep_tol: float | None = None,
     sizes: np.ndarray | None = None,
     T: Any = None,
-    k: float = 1.0,
     rtol: float = 1e-12,
     max_iter: int = 100,
     name: str = "creep",
 ) -> tuple[ReturnResult, np.ndarray]:
-    """Plane-stress creep update: local Newton on ``eps_zz`` so that ``sigma_zz = 0``.
+    """Plane-stress update: local Newton on ``eps_zz`` so that ``sigma_zz = 0``.
 
     ``strain`` is the in-plane total strain ``(N, 3)`` = ``(xx, yy, gamma_xy)``;
     ``creep_strain_n`` and ``thermal_strain`` have the 4-component layout
@@ -658,9 +702,9 @@ def plane_stress_return(
         mi[:, 2] = zi
         res, g = _point_update(
             mech0[idx], mi, creep_strain_n[idx], p_n[idx], t0, t1, substep_tol=substep_tol,
-            G=G[idx], K=K[idx], law=law, model="plane_strain",
+            G=G[idx], K=K[idx], inelastic=inelastic, layout=tensors.PLANE_STRAIN,
             T=None if T is None else np.broadcast_to(T, (N,))[idx],
-            k=k, rtol=rtol, max_iter=max_iter, name=name, sizes=None if grid is None else grid[idx],
+            rtol=rtol, max_iter=max_iter, name=name, sizes=None if grid is None else grid[idx],
         )
         grid = g if grid is None else grid
         iters = max(iters, res.iterations)
@@ -699,7 +743,7 @@ def plane_stress_return(
     return ReturnResult(stress, C, dec, dp, sbar, iters, eps_zz=zfin + thermal_strain[:, 2]), grid
 
 
-def _pointwise_D(lam: np.ndarray, G: np.ndarray, model: str) -> np.ndarray:
+def _pointwise_D(lam: np.ndarray, G: np.ndarray, model: StressLayout) -> np.ndarray:
     """Isotropic D at every point, (N, n, n), from per-point Lamé parameters (D is linear in
     them); a read-only broadcast view when they are uniform."""
     if lam.size and np.all(lam == lam[0]) and np.all(G == G[0]):
@@ -707,349 +751,3 @@ def _pointwise_D(lam: np.ndarray, G: np.ndarray, model: str) -> np.ndarray:
         return np.broadcast_to(D, (lam.size, *D.shape))
     return (lam[:, None, None] * tensors.isotropic_D(1.0, 0.0, model)
             + G[:, None, None] * tensors.isotropic_D(0.0, 1.0, model))
-
-
-@dataclass(frozen=True)
-class CreepSnapshot:
-    """State arrays at the points (read-only): creep strain (engineering shear; 6 or 4
-    components), equivalent creep strain ``p``, stress (model layout), ``eps_zz``
-    (plane stress only, else ``None``)."""
-
-    creep_strain: np.ndarray
-    p: np.ndarray
-    stress: np.ndarray
-    eps_zz: np.ndarray | None
-
-
-def _is_count(v: Any) -> bool:
-    """An integer >= 1 (bool excluded)."""
-    return not isinstance(v, bool) and isinstance(v, (int, np.integer)) and v >= 1
-
-
-def _frozen(a: np.ndarray | None) -> np.ndarray | None:
-    if a is not None:
-        a.flags.writeable = False
-    return a
-
-
-class CreepState:
-    """Creep state at ``N`` points with a transactional trial/committed split.
-
-    Parameters
-    ----------
-    material:
-        The isotropic elastic material (``G``, ``K`` enter the update).
-    modulus:
-        Young's modulus at each point [Pa], ``(N,)``, where it varies (e.g. E(T) of a
-        table): ``G``, ``K`` then scale with ``modulus / material.E`` (ν is constant);
-        ``None``: ``material.E`` everywhere.
-    law:
-        A creep law from :mod:`flexcreep.materials.creep`.
-    n_points:
-        Number of points ``N >= 1``.
-    model:
-        ``"3d"``, ``"plane_strain"`` or ``"plane_stress"`` (layouts in the module
-        docstring).
-    k:
-        Dynamic-creep coefficient, ``0.5 < k <= 1`` (default 1): the creep strain
-        increment is ``k`` times the law's (module docstring).
-    rtol, max_iter:
-        Newton tolerance (``0 < rtol <= 1e-6``) and iteration limit of the scalar solve.
-    substep_tol:
-        ``None`` (default): one backward-Euler step per update.  Else the tolerance of
-        error-controlled sub-steps along the linearly interpolated strain,
-        ``1e-8 <= substep_tol <= 0.1`` (e.g. ``1e-4``): the estimated error of each
-        sub-step relative to the equivalent stress (module docstring, which also says
-        when they help -- relaxation -- and when not -- primary creep under a constant
-        load).
-    name:
-        Prefix of error messages.
-
-    State (committed, read-only arrays): :attr:`creep_strain` (engineering shear;
-    6 components for ``"3d"``, ``(xx, yy, zz, xy)`` for both 2-D models), :attr:`p`,
-    :attr:`stress` (the model's stress layout) and, for plane stress, :attr:`eps_zz`.
-
-    Protocol: :meth:`update` computes a *trial* state from the committed one (any number
-    of times, e.g. once per global Newton iteration); :meth:`commit` makes the trial the
-    committed state (after convergence); :meth:`revert` drops it (step cut).  The committed
-    arrays are never modified in place.  With sub-steps, the first update of a step
-    ``[t0, t1]`` chooses them and the later updates of the same step keep them (so that
-    within a Newton iteration the update is a smooth function of the strain and the
-    tangent its exact derivative); commit, revert, restore or another step choose anew.
-    """
-
-    def __init__(
-        self,
-        material: IsotropicElastic,
-        law: CreepLaw,
-        n_points: int,
-        model: str = "3d",
-        *,
-        k: float = 1.0,
-        rtol: float = 1e-12,
-        max_iter: int = 100,
-        substep_tol: float | None = None,
-        name: str = "creep_state",
-        modulus: np.ndarray | None = None,
-    ) -> None:
-        self.name = str(name)
-        if not isinstance(material, IsotropicElastic):
-            raise ValueError(
-                f"{self.name}.material = {material!r} is not allowed: need an IsotropicElastic"
-            )
-        if not isinstance(law, CreepLaw):
-            raise ValueError(f"{self.name}.law = {law!r} is not allowed: need a CreepLaw")
-        if not _is_count(n_points):
-            raise ValueError(
-                f"{self.name}.n_points = {n_points!r} is not allowed: need an integer >= 1"
-            )
-        if model not in MODELS:
-            allowed = ", ".join(repr(m) for m in MODELS)
-            raise ValueError(f"{self.name}.model = {model!r} is not allowed: need one of {allowed}")
-        kk = float(k) if not isinstance(k, bool) else math.nan
-        if not (0.5 < kk <= 1.0):
-            raise ValueError(
-                f"{self.name}.k = {k!r} is not allowed: need 0.5 < k <= 1 "
-                "(dynamic creep coefficient, -)"
-            )
-        rt = float(rtol)
-        if not (0.0 < rt <= 1e-6):
-            raise ValueError(f"{self.name}.rtol = {rtol!r} is not allowed: need 0 < rtol <= 1e-6")
-        if not _is_count(max_iter):
-            raise ValueError(
-                f"{self.name}.max_iter = {max_iter!r} is not allowed: need an integer >= 1"
-            )
-        if substep_tol is not None:
-            try:
-                st = math.nan if isinstance(substep_tol, bool) else float(substep_tol)
-            except (TypeError, ValueError):
-                st = math.nan
-            if not (1e-8 <= st <= 0.1):
-                raise ValueError(
-                    f"{self.name}.substep_tol = {substep_tol!r} is not allowed: need "
-                    "1e-08 <= substep_tol <= 0.1 (relative stress error of a creep sub-step) "
-                    "or None"
-                )
-            substep_tol = st
-        self.substep_tol = substep_tol
-        self.material = material
-        self.law = law
-        self.n_points = int(n_points)
-        self.model = model
-        self.k = kk
-        self.rtol = rt
-        self.max_iter = int(max_iter)
-        scale = 1.0
-        if modulus is not None:
-            modulus = np.asarray(modulus, dtype=np.float64)
-            if modulus.shape != (self.n_points,) or not np.all((modulus > 0) & np.isfinite(modulus)):
-                raise ValueError(f"{self.name}.modulus: need {self.n_points} finite values > 0 (Pa), "
-                                 f"got shape {modulus.shape}")
-            scale = modulus / material.E
-        self.G = material.shear_modulus * scale
-        self.K = material.bulk_modulus * scale
-        N = self.n_points
-        nc = 6 if model == "3d" else 4
-        self._n_in = {"3d": 6, "plane_strain": 4, "plane_stress": 3}[model]
-        self._committed = CreepSnapshot(
-            _frozen(np.zeros((N, nc))),
-            _frozen(np.zeros(N)),
-            _frozen(np.zeros((N, self._n_in))),
-            _frozen(np.zeros(N)) if model == "plane_stress" else None,
-        )
-        self._trial: CreepSnapshot | None = None
-        self._trial_tangent: np.ndarray | None = None
-        self.last_iterations = 0
-        self.last_substeps = 1
-        self._grid: tuple[tuple[float, float], np.ndarray] | None = None  # (step, sub-steps)
-        # compliance of the reference material; a modulus field scales it by E / modulus
-        layout = "3d" if nc == 6 else "plane_strain"
-        m = material
-        self._compliance = np.linalg.inv(tensors.isotropic_D(m.bulk_modulus - 2.0 * m.shear_modulus / 3.0,
-                                                             m.shear_modulus, layout))
-        self._compliance_scale = np.broadcast_to(1.0 / np.asarray(scale, dtype=np.float64), (N,))[:, None]
-
-    # ------------------------------------------------------------------ state
-    @property
-    def creep_strain(self) -> np.ndarray:
-        """Committed creep strain (engineering shear), ``(N, 6)`` or ``(N, 4)``."""
-        return self._committed.creep_strain
-
-    @property
-    def p(self) -> np.ndarray:
-        """Committed equivalent creep strain ``p`` [-], ``(N,)``."""
-        return self._committed.p
-
-    @property
-    def stress(self) -> np.ndarray:
-        """Committed stress [Pa] in the model's layout."""
-        return self._committed.stress
-
-    @property
-    def eps_zz(self) -> np.ndarray | None:
-        """Committed out-of-plane total strain (plane stress only, else ``None``)."""
-        return self._committed.eps_zz
-
-    @property
-    def has_trial(self) -> bool:
-        """Whether an uncommitted trial state exists."""
-        return self._trial is not None
-
-    @property
-    def trial(self) -> CreepSnapshot | None:
-        """The trial state (fields ``creep_strain, p, stress, eps_zz``) or ``None``."""
-        return self._trial
-
-    @property
-    def elastic_tangent(self) -> np.ndarray:
-        """Elastic ``D`` of the model (6x6, 4x4 or the plane-stress 3x3) at ``material.E``
-        [Pa] (a ``modulus`` field scales it point by point)."""
-        m = self.material
-        if self.model == "plane_stress":
-            return m.D("plane_stress")
-        return tensors.isotropic_D(m.bulk_modulus - 2.0 * m.shear_modulus / 3.0, m.shear_modulus, self.model)
-
-    def snapshot(self) -> CreepSnapshot:
-        """The committed state (read-only arrays; e.g. for checkpoints)."""
-        return self._committed
-
-    def restore(self, snap: CreepSnapshot) -> None:
-        """Make a previous :meth:`snapshot` the committed state and drop any trial."""
-        c = self._committed
-        for a, b in ((snap.creep_strain, c.creep_strain), (snap.p, c.p), (snap.stress, c.stress)):
-            if np.shape(a) != b.shape:
-                raise ValueError(f"{self.name}: snapshot of shape {np.shape(a)} != {b.shape}")
-        ezz = None if c.eps_zz is None else _frozen(np.array(snap.eps_zz, dtype=float))
-        self._committed = CreepSnapshot(
-            _frozen(np.array(snap.creep_strain, dtype=float)),
-            _frozen(np.array(snap.p, dtype=float)),
-            _frozen(np.array(snap.stress, dtype=float)),
-            ezz,
-        )
-        self.revert()
-
-    def commit(self) -> None:
-        """Make the trial state the committed state.  Raises ``RuntimeError`` without one."""
-        if self._trial is None:
-            raise RuntimeError(f"{self.name}: commit() without a trial state (call update first)")
-        self._committed = self._trial
-        self._trial = None
-        self._trial_tangent = None
-        self._grid = None
-
-    def revert(self) -> None:
-        """Drop the trial state (step cut); the committed state is untouched."""
-        self._trial = None
-        self._trial_tangent = None
-        self._grid = None
-
-    # ----------------------------------------------------------------- update
-    def _points_array(self, label: str, v: Any, ncomps: tuple[int, ...]) -> np.ndarray:
-        a = np.asarray(v, dtype=np.float64)
-        N = self.n_points
-        out = None
-        if a.ndim in (1, 2) and a.shape[-1] in ncomps and (a.ndim == 1 or a.shape[0] in (1, N)):
-            out = np.broadcast_to(a, (N, a.shape[-1]))
-        if out is None:
-            shapes = " or ".join(f"({N}, {nc})" for nc in ncomps)
-            raise ValueError(f"{label} of shape {a.shape} is not allowed: need shape {shapes}")
-        bad = ~np.all(np.isfinite(out), axis=1)
-        if np.any(bad):
-            i = _first_bad(bad)
-            raise FloatingPointError(
-                f"{self.name}: non-finite {label} at point {i}: {_fmt(out[i])}"
-            )
-        return out
-
-    def update(
-        self,
-        strain_total: Any,
-        thermal_strain: Any,
-        t0: float,
-        t1: float,
-        T: Any = None,
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """Trial update over ``[t0, t1]`` from the committed state.
-
-        Parameters
-        ----------
-        strain_total:
-            Total strain at the end of the step (engineering shear), ``(N, 6)`` for
-            ``"3d"``, ``(N, 4)`` ``(xx, yy, zz, xy)`` for ``"plane_strain"``, ``(N, 3)``
-            ``(xx, yy, xy)`` for ``"plane_stress"``.
-        thermal_strain:
-            Thermal (and other eigen-) strain ``alpha (T - T_ref)``, same layout (plane
-            stress: 3 or 4 components), or ``None`` for zero.  Broadcast over points.
-        t0, t1:
-            Step [s] since the start of creep, ``0 <= t0 <= t1`` (``t1 == t0``: elastic).
-        T:
-            Temperature [K], scalar or ``(N,)``; needed by Arrhenius factors or
-            expressions using ``T``.
-
-        Returns
-        -------
-        (stress, tangent)
-            Trial stress [Pa] in the model's layout and the consistent tangent
-            ``d sigma / d eps`` [Pa], ``(N, n, n)`` (read-only arrays).
-
-        Raises
-        ------
-        ValueError
-            Bad shapes, times or temperatures.
-        FloatingPointError
-            NaN/inf input (naming the point), non-convergence, non-finite results.
-        """
-        N = self.n_points
-        eps = self._points_array("strain_total", strain_total, (self._n_in,))
-        th_comps = (3, 4) if self.model == "plane_stress" else (self._n_in,)
-        if thermal_strain is None:
-            th = np.zeros((N, 4 if self.model == "plane_stress" else self._n_in))
-        else:
-            th = self._points_array("thermal_strain", thermal_strain, th_comps)
-            if self.model == "plane_stress" and th.shape[1] == 3:
-                th4 = np.zeros((N, 4))
-                th4[:, [0, 1, 3]] = th
-                th = th4
-        Tarr = None
-        if T is not None:
-            Ta = np.broadcast_to(np.asarray(T, dtype=np.float64), (N,))
-            if not np.all(np.isfinite(Ta)):
-                i = _first_bad(~np.isfinite(Ta))
-                raise FloatingPointError(f"{self.name}: non-finite T at point {i}: {Ta[i]!r}")
-            Tarr = check_temperature(Ta, (N,))
-        t0f, t1f = float(t0), float(t1)
-        if not (t0f >= 0.0 and math.isfinite(t0f)):
-            raise ValueError(f"t0 = {t0!r} is not allowed: need 0 <= t0 < inf (s)")
-        if not (t1f >= t0f and math.isfinite(t1f)):
-            raise ValueError(f"t1 = {t1!r} is not allowed: need t0 = {t0!r} <= t1 < inf (s)")
-
-        c = self._committed
-        common = dict(
-            G=self.G, K=self.K, law=self.law, T=Tarr, k=self.k, rtol=self.rtol,
-            max_iter=self.max_iter, name=self.name, substep_tol=self.substep_tol,
-        )
-        # mechanical strain eps - eps_th at the start of the step, from the committed state
-        stress_n = c.stress
-        if self.model == "plane_stress":
-            stress_n = np.zeros((N, 4))
-            stress_n[:, [0, 1, 3]] = c.stress
-        mech0 = (stress_n @ self._compliance) * self._compliance_scale + c.creep_strain
-        # the sub-steps chosen by the first update of a step are kept by its later ones
-        sizes = self._grid[1] if self._grid is not None and self._grid[0] == (t0f, t1f) else None
-        if self.model == "plane_stress":
-            res, grid = plane_stress_return(eps, c.creep_strain, th, c.p, t0f, t1f, mech0=mech0,
-                                            sizes=sizes, **common)
-        else:
-            res, grid = _point_update(mech0, eps - th, c.creep_strain, c.p, t0f, t1f,
-                                      model=self.model, sizes=sizes, **common)
-        self._grid = ((t0f, t1f), grid)
-        self.last_iterations = res.iterations
-        self.last_substeps = int(grid.shape[1])
-        self._trial = CreepSnapshot(
-            _frozen(c.creep_strain + res.creep_increment),
-            _frozen(c.p + res.dp),
-            _frozen(res.stress),
-            _frozen(res.eps_zz),
-        )
-        self._trial_tangent = _frozen(res.tangent)
-        return self._trial.stress, self._trial_tangent
