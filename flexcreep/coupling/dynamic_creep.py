@@ -1,6 +1,6 @@
 """Creep that keeps evolving during the dynamic phase of a modal body (staggered coupling).
 
-After each accepted time step the creep material (materials.material.CreepState) advances the
+After each accepted time step the creep engine (materials.radial_return) advances the
 creep strain at the quadrature points over the step, implicitly (backward Euler) at the
 step's converged modal strain ε = Σ BΦ_k η_k (the engine subtracts the thermal strain),
 and commits it; the modal creep load Φᵀ f_c = Σ w (BΦ)ᵀ D ε_c (Eq. 85) of the committed

@@ -1,9 +1,9 @@
 """The quasi-static creep phase: a link held at a pose creeps for hours to years.
 
 The link is solved on its full nodal coordinates (fem.nodal): at every step the creep
-material (materials.material.CreepState, on the engine of materials.radial_return) updates
-stress, creep strain and consistent tangent at the quadrature points, and Newton restores
-equilibrium with gravity at the held pose and the thermal eigenstrain. Steps adapt to the largest equivalent creep-strain increment:
+engine (materials.radial_return) updates stress, creep strain and consistent tangent at
+the quadrature points, and Newton restores equilibrium with gravity at the held pose and
+the thermal eigenstrain. Steps adapt to the largest equivalent creep-strain increment:
 a step whose increment exceeds the target, or whose Newton fails, is reverted and cut;
 small increments let the step grow (at most 2× per step). The final creep strain then
 loads the dynamic phase as an eigenstrain (Eq. 12, f_T with ε_c): frozen, or evolving

@@ -1,8 +1,12 @@
-"""Implicit radial-return creep update at quadrature points (mesh-free, numpy only).
+"""Von Mises radial return at quadrature points: the scalar-Newton engine (mesh-free, numpy only).
 
-The shared engine of the creep laws in :mod:`flexcreep.materials.creep` (paper
-Sec. II.A, Eqs. 1--8: ``eps = eps_e + eps_c + alpha T``, ``sigma = D eps_e``), vectorised
-over ``N`` points, with the consistent tangent and a transactional trial/committed state.
+The one local solver of the inelastic models (paper Sec. II.A, Eqs. 1--8:
+``eps = eps_e + eps_c + alpha T``, ``sigma = D eps_e``): today the creep laws of
+:mod:`flexcreep.materials.creep` through :class:`CreepReturn`, next a yield model (section
+"Extending the engine").  Vectorised over ``N`` points, with the consistent tangent,
+error-controlled sub-steps and the plane-stress condition.  The trial/committed state
+lives in the material that calls it (:class:`flexcreep.materials.material.CreepState`,
+the :class:`~flexcreep.materials.material.Material` protocol).
 
 Algorithm (one step ``[t0, t1]``, isotropic elasticity ``G``, ``K``, scalars or per point)
 -----------------------------------------------------------------
@@ -94,8 +98,11 @@ strain-hardening Bailey--Norton), the derivatives ``E = d eps_c / d eps_1`` and
 last sub-step's ``d sigma`` is the tangent; it is not symmetric in general (the nodal
 solver's LU does not need it to be).
 
-Models
-------
+Layouts (:class:`~flexcreep.materials.tensors.StressLayout`)
+-----------------------------------------------------------
+The engine works on the full layouts (:attr:`StressLayout.full`); a material passes its
+layout's point components (:attr:`StressLayout.point`):
+
 * ``"3d"``: 6 components ``(xx, yy, zz, yz, xz, xy)``.
 * ``"plane_strain"``: 4 components ``(xx, yy, zz, xy)`` for the total strain, thermal
   strain, stress, creep strain and the 4x4 tangent.  The caller passes ``eps_zz = 0``
@@ -127,6 +134,30 @@ law's own hardening variable ``q = p / k`` (the unscaled creep strain).  Under c
 stress the creep strain is therefore exactly ``k`` times the law's creep curve, for time-
 and strain-hardening laws alike, and stress relaxation is computed consistently with the
 scaled strain (``sbar = sbar_tr - 3 G k dp_law`` enters the law).  Default ``k = 1``.
+
+Extending the engine: a new inelastic model
+-------------------------------------------
+Everything above but step 2's scalar equation is the same for every isotropic von Mises
+mechanism: trial state, flow direction, bracket and safeguarded Newton, stress and strain
+update, the tangent ``D_alg = D - a P + b n (x) n``, sub-steps, plane stress.  A model
+is therefore one object with the :class:`ReturnModel` interface: its scale ``k``, a
+``label`` and the residual ``r(x) = R(x, sbar_tr, p1 = q_n + x, q0 = q_n)`` of its own
+increment ``x`` with three partials (``dR/dsbar_tr``, ``dR/dp1``, and ``dR/dq0`` at the
+solution); the engine takes ``d x / d sbar_tr = -R_sbar / r'`` and
+``d x / d q_n = -(R_p1 + R_q0) / r'`` for the tangent and the sub-step chain.  A creep
+law is ``R = x - phi(sbar_tr - c x, p1)`` (:class:`CreepReturn`).  A von Mises yield
+model with hardening ``sigma_y(p)`` (``k = 1``, ``c = 3 G``) is
+
+    ``R = x - (sbar_tr - sigma_y(q_n + x)) / (3 G)``,  ``r' = 1 + H / (3 G)``,
+    ``R_sbar = -1 / (3 G)``,  ``R_p1 = H / (3 G)``,  ``R_q0 = 0``  (``H = sigma_y'``):
+
+negative at ``x = 0`` exactly where the trial stress is outside the yield surface, it
+gives ``d x / d sbar_tr = 1 / (3 G + H)`` and so the classical consistent tangent of
+radial return (Simo & Taylor).  Creep and plasticity at one point share the direction
+``n``, so one local solve has the total equivalent increment as its scalar, the creep
+increment following from ``phi`` at the end-of-step stress (a law hardening with its own
+``p`` adds a second unknown).  A criterion that is not von Mises (Tresca's corners) does
+not return radially and needs its own return on the same material protocol.
 """
 
 from __future__ import annotations
