@@ -4,11 +4,12 @@ What a body asks of the material at its ``N`` quadrature points, whatever the ma
 (paper Sec. II.A, Eqs. 7--8: ``eps = eps_e + eps_c (+ eps_p) + eps_th``,
 ``sigma = D eps_e``):
 
-    ``Material.update(strain, eigenstrain, t0, t1, T) -> (stress, tangent)``
-        a *trial* over the step ``[t0, t1]`` from the committed state: total strain
+    ``Material.update(strain_total, thermal_strain, t0, t1, T) -> (stress, tangent)``
+        a *trial* over the step ``[t0, t1]`` [s] from the committed state: total strain
         ``(N, n)`` at ``t1`` in the layout's point components
         (:attr:`~flexcreep.materials.tensors.StressLayout.point`, engineering shear), the
-        thermal (and other eigen-) strain of the same layout or ``None``, the temperature
+        thermal (and other eigen-) strain of the same layout (plane stress: also the full
+        one, with its ``zz`` part) or ``None``, the temperature
         ``T`` [K] (scalar or ``(N,)``, or ``None``); it returns the stress [Pa] ``(N, n)``
         and the consistent tangent ``d sigma / d eps`` [Pa] ``(N, n, n)``.  Any number of
         trials may follow each other (one per global Newton iteration), each from the
@@ -41,18 +42,10 @@ import numpy as np
 from . import tensors
 from .creep import CreepLaw, check_temperature
 from .elastic import IsotropicElastic
-from .radial_return import CreepReturn, _point_update, plane_stress_return
+from .radial_return import CreepReturn, _first_bad, _fmt, plane_stress_return, substepped_return
 from .tensors import StressLayout, stress_layout
 
 __all__ = ["Material", "PointElasticity", "CreepSnapshot", "CreepState"]
-
-
-def _fmt(v: Any) -> str:
-    return np.array2string(np.asarray(v, dtype=float), precision=17, separator=", ")
-
-
-def _first_bad(mask: np.ndarray) -> int:
-    return int(np.flatnonzero(mask)[0])
 
 
 @runtime_checkable
@@ -62,7 +55,7 @@ class Material(Protocol):
     layout: StressLayout
     n_points: int
 
-    def update(self, strain: Any, eigenstrain: Any, t0: float, t1: float,
+    def update(self, strain_total: Any, thermal_strain: Any, t0: float, t1: float,
                T: Any = None) -> tuple[np.ndarray, np.ndarray]:
         """Trial ``(stress, tangent)`` over ``[t0, t1]`` from the committed state."""
         ...
@@ -439,7 +432,7 @@ class CreepState:
             res, grid = plane_stress_return(eps, c.creep_strain, th, c.p, t0f, t1f, mech0=mech0,
                                             sizes=sizes, **common)
         else:
-            res, grid = _point_update(mech0, eps - th, c.creep_strain, c.p, t0f, t1f,
+            res, grid = substepped_return(mech0, eps - th, c.creep_strain, c.p, t0f, t1f,
                                       layout=layout.full_layout, sizes=sizes, **common)
         self._grid = ((t0f, t1f), grid)
         self.last_iterations = res.iterations

@@ -140,8 +140,9 @@ Extending the engine: a new inelastic model
 Everything above but step 2's scalar equation is the same for every isotropic von Mises
 mechanism: trial state, flow direction, bracket and safeguarded Newton, stress and strain
 update, the tangent ``D_alg = D - a P + b n (x) n``, sub-steps, plane stress.  A model
-is therefore one object with the :class:`ReturnModel` interface: its scale ``k``, a
-``label`` and the residual ``r(x) = R(x, sbar_tr, p1 = q_n + x, q0 = q_n)`` of its own
+is therefore one object with the :class:`ReturnModel` interface: its scale ``k``, whether
+it is ``rate_dependent`` (only then is a step ``t1 = t0`` elastic), a ``label`` and the
+residual ``r(x) = R(x, sbar_tr, p1 = q_n + x, q0 = q_n)`` of its own
 increment ``x`` with three partials (``dR/dsbar_tr``, ``dR/dp1``, and ``dR/dq0`` at the
 solution); the engine takes ``d x / d sbar_tr = -R_sbar / r'`` and
 ``d x / d q_n = -(R_p1 + R_q0) / r'`` for the tangent and the sub-step chain.  A creep
@@ -176,6 +177,7 @@ __all__ = [
     "CreepReturn",
     "ReturnResult",
     "radial_return",
+    "substepped_return",
     "plane_stress_return",
 ]
 
@@ -259,6 +261,9 @@ class ReturnModel(Protocol):
 
     k: float
     """Scale of the material's increment ``dp = k x`` (1 but for dynamic creep)."""
+    rate_dependent: bool
+    """Whether the mechanism acts only over steps of some duration (creep: a step
+    ``t1 = t0`` is elastic and the engine skips it); a yield model acts in any step."""
     label: str
     """What the mechanism is, for error messages (e.g. ``"creep law Norton"``)."""
 
@@ -283,6 +288,7 @@ class CreepReturn:
 
     law: CreepLaw
     k: float = 1.0
+    rate_dependent = True
 
     @property
     def label(self) -> str:
@@ -352,7 +358,7 @@ def _backward_euler(
     # A deviator at the rounding level of the trial stress (e.g. a hydrostatic state,
     # whose computed deviator is ~1e-16 |sigma| instead of 0) has no direction: no creep.
     noise = 16.0 * _EPS * np.max(np.abs(sig_tr), axis=1)
-    active = np.flatnonzero((sbar_tr > noise) & (t1a > t0a))
+    active = np.flatnonzero((sbar_tr > noise) & ((t1a > t0a) | (not inelastic.rate_dependent)))
     if active.size:
 
         def evaluate(idx: np.ndarray, xv: np.ndarray):
@@ -543,7 +549,7 @@ def _levels(est: np.ndarray, tol: float) -> np.ndarray:
     return np.where(np.isfinite(m), np.maximum(m, 1.0), 4.0)
 
 
-def _point_update(
+def substepped_return(
     mech0: np.ndarray,
     mech1: np.ndarray,
     creep_n: np.ndarray,
@@ -731,7 +737,7 @@ def plane_stress_return(
     for _ in range(outer_max):
         mi = mech[idx].copy()
         mi[:, 2] = zi
-        res, g = _point_update(
+        res, g = substepped_return(
             mech0[idx], mi, creep_strain_n[idx], p_n[idx], t0, t1, substep_tol=substep_tol,
             G=G[idx], K=K[idx], inelastic=inelastic, layout=tensors.PLANE_STRAIN,
             T=None if T is None else np.broadcast_to(T, (N,))[idx],

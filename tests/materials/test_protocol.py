@@ -227,3 +227,60 @@ def test_point_elasticity_scales_with_the_modulus_per_point():
     np.testing.assert_allclose(el.elastic_strain(np.einsum("pij,pj->pi", D4, e4), PLANE_STRESS), e4, rtol=1e-13)
     with pytest.raises(ValueError, match=re.escape("link.modulus: need 3 finite values > 0 (Pa)")):
         PointElasticity(MAT, 3, -modulus, name="link")
+
+
+class _LinearHardening:
+    """A von Mises yield model with sigma_y(p) = s_y + H p, written as the engine's module
+    docstring says (the extension point's residual), for the test below only."""
+
+    k = 1.0
+    rate_dependent = False
+    label = "yield model (test)"
+
+    def __init__(self, s_y: float, H: float):
+        self.s_y, self.H = s_y, H
+
+    def residual(self, x, sbar_tr, c, q_n, t0, t1, T):
+        three_G = c  # k = 1
+        r = x - (sbar_tr - (self.s_y + self.H * (q_n + x))) / three_G
+        return r, 1.0 + self.H / three_G, -1.0 / three_G, self.H / three_G
+
+    def dr_dq0(self, x, sbar_tr, c, q_n, t0, t1, T):
+        return np.zeros_like(x)
+
+
+def test_a_yield_model_on_the_engine_returns_to_the_yield_surface():
+    """The engine's extension point carries a rate-independent yield model: radial return
+    with linear hardening, in a step of no duration.
+
+    Reference: the closed form dp = (sigma_bar_tr - s_y(p_n)) / (3 G + H) (so the end state
+    is on the yield surface, sigma_bar = s_y + H p) and the classical consistent tangent
+    D - 6 G^2 dp / sigma_bar_tr P + 4 G^2 (dp / sigma_bar_tr - 1 / (3 G + H)) n (x) n
+    (n = 3 s / (2 sigma_bar) in tensor components); tolerance 1e-12 relative.  Below the
+    yield stress the step is elastic (tangent D exactly).
+    """
+    from flexcreep.materials.radial_return import substepped_return
+
+    s_y, H = 250e6, 10e9
+    K = MAT.bulk_modulus
+    rng = np.random.default_rng(5)
+    eps = rng.normal(size=(4, 6)) * 1.5e-3
+    eps[3] *= 1e-2  # below yield
+    p_n = np.array([0.0, 1e-3, 2e-3, 0.0])
+    common = dict(substep_tol=None, G=G, K=K, inelastic=_LinearHardening(s_y, H), layout=THREE_D, T=None,
+                  rtol=1e-12, max_iter=50, name="yield")
+    res, _ = substepped_return(eps, eps, np.zeros((4, 6)), p_n, 0.0, 0.0, **common)
+    D = tensors.isotropic_D(K - 2 * G / 3, G, THREE_D)
+    sig_tr = eps @ D.T
+    sbar_tr = tensors.von_mises(sig_tr, THREE_D)
+    dp = np.maximum(sbar_tr - (s_y + H * p_n), 0.0) / (3 * G + H)
+    assert np.all(dp[:3] > 0) and dp[3] == 0
+    np.testing.assert_allclose(res.dp, dp, rtol=1e-12)
+    np.testing.assert_allclose(tensors.von_mises(res.stress, THREE_D)[:3], s_y + H * (p_n + dp)[:3], rtol=1e-12)
+    n_t, _ = tensors.flow_direction(sig_tr, THREE_D, engineering=False)
+    P = tensors.deviatoric_projector(THREE_D)
+    for i in range(3):
+        C = (D - 6 * G**2 * dp[i] / sbar_tr[i] * P
+             + 4 * G**2 * (dp[i] / sbar_tr[i] - 1 / (3 * G + H)) * np.outer(n_t[i], n_t[i]))
+        np.testing.assert_allclose(res.tangent[i], C, rtol=1e-12, atol=1e-12 * E)
+    np.testing.assert_array_equal(res.tangent[3], D)
