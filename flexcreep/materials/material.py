@@ -401,10 +401,10 @@ class CreepState:
             th = np.zeros((N, layout.n_full))
         else:
             th = self._points_array("thermal_strain", thermal_strain, th_comps)
-            if self._plane_stress and th.shape[1] == layout.n:
-                th4 = np.zeros((N, layout.n_full))
-                th4[:, layout.inplane] = th
-                th = th4
+            if self._plane_stress and th.shape[1] == layout.n:  # in-plane: eps_th,zz = 0
+                full = np.zeros((N, layout.n_full))
+                full[:, layout.inplane] = th
+                th = full
         Tarr = None
         if T is not None:
             Ta = np.broadcast_to(np.asarray(T, dtype=np.float64), (N,))
@@ -433,7 +433,7 @@ class CreepState:
                                             sizes=sizes, **common)
         else:
             res, grid = substepped_return(mech0, eps - th, c.creep_strain, c.p, t0f, t1f,
-                                      layout=layout.full_layout, sizes=sizes, **common)
+                                          layout=layout.full_layout, sizes=sizes, **common)
         self._grid = ((t0f, t1f), grid)
         self.last_iterations = res.iterations
         self.last_substeps = int(grid.shape[1])
