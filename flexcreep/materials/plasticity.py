@@ -67,6 +67,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from flexcreep.materials import tensors
+from flexcreep.materials.radial_return import radial_return
 from flexcreep.materials.thermal import PropertyTable
 
 __all__ = ["Hardening", "ReturnResult", "von_mises_return", "tresca_return", "strain_update",
@@ -311,19 +312,11 @@ def creep_plastic_return(stress_trial, p_n, c_n, G, K, hardening: Hardening | No
     s = tensors.deviator(sigma_tr, model)
     norm = _relative_norm(s)
     q = math.sqrt(1.5) * norm
-    dc, dp = np.zeros(N), np.zeros(N)
-    # creep alone: r_c(Δc) = 0 on [0, q/3G], Newton with bisection safeguard
-    lo, hi = np.zeros(N), q / (3.0 * G)
-    for _ in range(200):
-        phi, phi_s, phi_p = law.increment(q - 3.0 * G * dc, c_n + dc, t0, t1, T, c_n)
-        r = dc - phi
-        if np.all(np.abs(r) <= _NEWTON_RTOL * np.maximum(dc, 1e-300) + 1e-300):
-            break
-        lo, hi = np.where(r < 0, dc, lo), np.where(r > 0, dc, hi)
-        step = dc - r / (1.0 + 3.0 * G * phi_s - phi_p)
-        dc = np.where((step > lo) & (step < hi), step, 0.5 * (lo + hi))
-    else:
-        raise ArithmeticError("creep–plasticity update: the creep increment did not converge")
+    # creep alone: the creep engine's scalar return (flexcreep.materials.radial_return)
+    strain_e = np.einsum("nij,nj->ni", np.linalg.inv(_elastic_D(G, K, model)), sigma_tr)
+    creep = radial_return(strain_e, c_n, t0, t1, G=G, K=K, law=law, model=model, T=T, tangent=False,
+                          name="creep–plasticity update")
+    dc, dp = creep.dp.copy(), np.zeros(N)
     if hardening is None:
         plastic = np.zeros(N, dtype=bool)
     else:
