@@ -53,6 +53,13 @@ def scalar_space(mesh, degree: int):
     return dolfinx.fem.FunctionSpace(mesh, ("Lagrange", degree))
 
 
+def space_degree(V) -> int:
+    """The polynomial degree of a Lagrange space (a method of the ufl element in 0.5, a
+    property of the basix.ufl element later)."""
+    degree = V.ufl_element().degree
+    return int(degree() if callable(degree) else degree)
+
+
 def petsc_vec(u):
     """The PETSc vector that backs a dolfinx Function."""
     return u.x.petsc_vec if hasattr(u.x, "petsc_vec") else u.vector

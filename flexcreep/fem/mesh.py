@@ -14,6 +14,10 @@ link      1     all cells (surfaces in 2-D, volumes in 3-D)
 joint     1     boundary facets at x = 0 (clamped interface)
 tip       2     boundary facets at x = length
 ========  ====  ==========================================
+
+A quarter annulus (``quarter_annulus``: a thick-walled cylinder's section, 0 ≤ θ ≤ π/2,
+for plane-strain verification problems) has the cells in group 1 and the facet groups
+inner (1, r = a), outer (2, r = b), x_axis (3, y = 0) and y_axis (4, x = 0).
 """
 
 from __future__ import annotations
@@ -31,6 +35,7 @@ from flexcreep.fem import _compat
 CELL_TAG = 1
 JOINT_TAG = 1
 TIP_TAG = 2
+ANNULUS_TAGS = {"inner": 1, "outer": 2, "x_axis": 3, "y_axis": 4}
 
 #: Where generated meshes are cached (overridable for read-only installs).
 MESH_CACHE = Path(os.environ.get("FLEXCREEP_MESH_CACHE", Path(__file__).parents[2] / "meshes" / "cache"))
@@ -93,30 +98,68 @@ def link_mesh(geometry: LinkGeometry, spec: MeshSpec, comm: MPI.Comm = MPI.COMM_
     if comm.rank == 0 and not path.exists():
         if spec.file is not None:
             raise FileNotFoundError(f"mesh.file = {spec.file!r} does not exist")
-        _write_msh(geometry, spec, path)
+        _write_msh(lambda gmsh: (_rectangle if geometry.kind == "rectangle" else _box)(gmsh, geometry, spec),
+                   geometry.dim, path)
+    return _read(path, comm, geometry.dim)
+
+
+def quarter_annulus(inner: float, outer: float, radial: int, circumferential: int,
+                    comm: MPI.Comm = MPI.COMM_WORLD) -> LinkMesh:
+    """A structured quarter annulus a = ``inner`` ≤ r ≤ b = ``outer`` [m], 0 ≤ θ ≤ π/2, with
+    ``radial`` × ``circumferential`` quadrilaterals each split into two triangles (groups in
+    the module docstring), generated on rank 0 unless cached, read on ``comm``."""
+    if not (0 < inner < outer):
+        raise ValueError(f"quarter annulus radii inner = {inner!r}, outer = {outer!r} are not allowed: "
+                         "need 0 < inner < outer (m)")
+    for name, n in (("radial", radial), ("circumferential", circumferential)):
+        if not (isinstance(n, int) and n >= 1):
+            raise ValueError(f"quarter annulus {name} = {n!r} is not allowed: need an integer >= 1 (divisions)")
+    key = json.dumps({"annulus": [inner, outer, radial, circumferential]})
+    path = MESH_CACHE / f"annulus-{hashlib.sha1(key.encode()).hexdigest()[:12]}.msh"
+    if comm.rank == 0 and not path.exists():
+        _write_msh(lambda gmsh: _annulus(gmsh, inner, outer, radial, circumferential), 2, path)
+    return _read(path, comm, 2)
+
+
+def _read(path: Path, comm: MPI.Comm, dim: int) -> LinkMesh:
     comm.barrier()
-    mesh, cell_tags, facet_tags = _compat.read_msh(path, comm, geometry.dim)
+    mesh, cell_tags, facet_tags = _compat.read_msh(path, comm, dim)
     return LinkMesh(mesh, cell_tags, facet_tags, path)
 
 
-def _write_msh(geometry: LinkGeometry, spec: MeshSpec, path: Path) -> None:
+def _write_msh(build, dim: int, path: Path) -> None:
+    """``build(gmsh)`` defines the model (with its physical groups); mesh it and write it."""
     import gmsh
 
     gmsh.initialize()
     try:
         gmsh.option.setNumber("General.Terminal", 0)
-        gmsh.model.add("link")
-        if geometry.kind == "rectangle":
-            _rectangle(gmsh, geometry, spec)
-        else:
-            _box(gmsh, geometry, spec)
-        gmsh.model.mesh.generate(geometry.dim)
+        gmsh.model.add("flexcreep")
+        build(gmsh)
+        gmsh.model.mesh.generate(dim)
         path.parent.mkdir(parents=True, exist_ok=True)
-        partial = path.with_suffix(".part.msh")
+        partial = path.with_suffix(f".part{os.getpid()}.msh")
         gmsh.write(str(partial))
         partial.replace(path)  # atomic: a crashed run never leaves half a mesh in the cache
     finally:
         gmsh.finalize()
+
+
+def _annulus(gmsh, a: float, b: float, radial: int, circumferential: int) -> None:
+    geo = gmsh.model.geo
+    centre = geo.addPoint(0, 0, 0)
+    p = [geo.addPoint(a, 0, 0), geo.addPoint(b, 0, 0), geo.addPoint(0, b, 0), geo.addPoint(0, a, 0)]
+    x_axis, outer = geo.addLine(p[0], p[1]), geo.addCircleArc(p[1], centre, p[2])
+    y_axis, inner = geo.addLine(p[2], p[3]), geo.addCircleArc(p[3], centre, p[0])
+    surface = geo.addPlaneSurface([geo.addCurveLoop([x_axis, outer, y_axis, inner])])
+    geo.synchronize()
+    for line, n in ((x_axis, radial), (y_axis, radial), (outer, circumferential), (inner, circumferential)):
+        gmsh.model.mesh.setTransfiniteCurve(line, n + 1)
+    gmsh.model.mesh.setTransfiniteSurface(surface, "Alternate")
+    gmsh.model.addPhysicalGroup(2, [surface], CELL_TAG)
+    for name, curve in (("inner", inner), ("outer", outer), ("x_axis", x_axis), ("y_axis", y_axis)):
+        gmsh.model.addPhysicalGroup(1, [curve], ANNULUS_TAGS[name])
+        gmsh.model.setPhysicalName(1, ANNULUS_TAGS[name], name)
 
 
 def _tag_faces(gmsh, dim: int, length: float) -> None:

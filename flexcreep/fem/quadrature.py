@@ -32,7 +32,7 @@ class QuadratureBridge:
         self.comm = body.comm
         self.dim = body.dim
         # Exact for products of strains of the displacement space on straight cells.
-        self.degree = 2 * (body.model.degree - 1) if degree is None else degree
+        self.degree = 2 * (_compat.space_degree(body.V) - 1) if degree is None else degree
         points, ref_weights = basix.make_quadrature(_compat.basix_cell(mesh), max(self.degree, 1))
         self.degree = max(self.degree, 1)
         self.points = points

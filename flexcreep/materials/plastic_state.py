@@ -1,0 +1,84 @@
+"""An elastic–plastic material at quadrature points on the constitutive protocol (mesh-free).
+
+``update(strain, eigenstrain, t0, t1, T)`` returns the trial stress and the consistent
+tangent of :func:`flexcreep.materials.plasticity.strain_update` from the committed state,
+``commit()`` keeps the last trial and ``revert()`` drops it — the protocol of the creep
+state, so a global solver treats both alike. Plasticity is rate-independent: ``t0, t1``
+are a pseudo-time (e.g. load factors) and play no part. Strains, stresses and tangents
+are in the element's layout: ``"3d"`` (xx, yy, zz, yz, xz, xy) or the in-plane
+(xx, yy, xy) of ``"plane_strain"`` (ε_zz = 0; σ_zz is kept in the state) and
+``"plane_stress"`` (σ_zz = 0), engineering shears for strains.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from flexcreep.materials import tensors
+from flexcreep.materials.elastic import IsotropicElastic
+from flexcreep.materials.plasticity import RETURNS, Hardening, ReturnResult, strain_update
+
+__all__ = ["PlasticState"]
+
+_MODELS = ("3d", "plane_strain", "plane_stress")
+
+
+class PlasticState:
+    """Committed σ (full layout: 6 or 4 components), equivalent plastic strain p, backstress β
+    and mechanical strain at ``n_points`` points; ``modulus``: Young's modulus per point [Pa]
+    where it varies (G, K scale with modulus / material.E), None for material.E."""
+
+    def __init__(self, material: IsotropicElastic, hardening: Hardening, n_points: int, model: str,
+                 criterion: str = "von_mises", modulus: np.ndarray | None = None):
+        if model not in _MODELS:
+            raise ValueError(f"model = {model!r} is not allowed: need one of {', '.join(_MODELS)}")
+        if criterion not in RETURNS:
+            raise ValueError(f"criterion = {criterion!r} is not allowed: need one of {', '.join(RETURNS)}")
+        scale = 1.0 if modulus is None else np.asarray(modulus, dtype=float) / material.E
+        self.G = material.shear_modulus * scale
+        self.K = material.bulk_modulus * scale
+        self.hardening, self.model, self.criterion = hardening, model, criterion
+        self.n_points = n_points
+        full = 6 if model == "3d" else 4
+        self._n_in = 6 if model == "3d" else 3
+        self.stress = np.zeros((n_points, full))
+        self.p = np.zeros(n_points)
+        self.backstress = np.zeros((n_points, full))
+        self._strain = np.zeros((n_points, self._n_in))  # mechanical strain of the committed state
+        self.trial: ReturnResult | None = None
+        self._trial_strain = None
+
+    def update(self, strain, eigenstrain=None, t0: float = 0.0, t1: float = 0.0, T=None):
+        """Trial (stress, tangent) in the element layout at total strain ``strain`` (N, n)
+        with the eigenstrain (thermal, ...) ``eigenstrain`` of the same layout (or None)."""
+        mechanical = np.asarray(strain, dtype=float) if eigenstrain is None else strain - eigenstrain
+        if mechanical.shape != self._strain.shape:
+            raise ValueError(f"strain: need shape {self._strain.shape}, got {mechanical.shape}")
+        if not np.all(np.isfinite(mechanical)):
+            raise FloatingPointError(f"plastic update: non-finite strain at point "
+                                     f"{int(np.flatnonzero(~np.isfinite(mechanical).all(axis=1))[0])}")
+        increment = mechanical - self._strain
+        if self.model == "plane_strain":
+            full = np.zeros((self.n_points, 4))
+            full[:, tensors.INPLANE] = increment
+            increment = full
+        r = strain_update(self.stress, increment, self.p, self.backstress, self.G, self.K, self.hardening,
+                          self.model, T, self.criterion)
+        self.trial, self._trial_strain = r, mechanical
+        if self.model == "3d":
+            return r.stress, r.tangent
+        keep = tensors.INPLANE
+        tangent = r.tangent if self.model == "plane_stress" else r.tangent[:, keep[:, None], keep[None, :]]
+        return r.stress[:, keep], tangent
+
+    def commit(self) -> None:
+        """The last trial becomes the committed state."""
+        if self.trial is None:
+            raise RuntimeError("plastic state: commit() without a trial update")
+        r = self.trial
+        self.stress, self.p, self.backstress, self._strain = r.stress, r.p, r.backstress, self._trial_strain
+        self.trial = None
+
+    def revert(self) -> None:
+        """Drop the trial; the committed state is untouched."""
+        self.trial = None
