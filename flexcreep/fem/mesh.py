@@ -103,21 +103,24 @@ def link_mesh(geometry: LinkGeometry, spec: MeshSpec, comm: MPI.Comm = MPI.COMM_
     return _read(path, comm, geometry.dim)
 
 
-def quarter_annulus(inner: float, outer: float, radial: int, circumferential: int,
+def quarter_annulus(inner: float, outer: float, radial: int, circumferential: int, progression: float = 1.0,
                     comm: MPI.Comm = MPI.COMM_WORLD) -> LinkMesh:
     """A structured quarter annulus a = ``inner`` ≤ r ≤ b = ``outer`` [m], 0 ≤ θ ≤ π/2, with
     ``radial`` × ``circumferential`` quadrilaterals each split into two triangles (groups in
-    the module docstring), generated on rank 0 unless cached, read on ``comm``."""
+    the module docstring), generated on rank 0 unless cached, read on ``comm``. Radial
+    cell widths grow by the factor ``progression`` from the bore outwards."""
     if not (0 < inner < outer):
         raise ValueError(f"quarter annulus radii inner = {inner!r}, outer = {outer!r} are not allowed: "
                          "need 0 < inner < outer (m)")
     for name, n in (("radial", radial), ("circumferential", circumferential)):
         if not (isinstance(n, int) and n >= 1):
             raise ValueError(f"quarter annulus {name} = {n!r} is not allowed: need an integer >= 1 (divisions)")
-    key = json.dumps({"annulus": [inner, outer, radial, circumferential]})
+    if not progression > 0:
+        raise ValueError(f"quarter annulus progression = {progression!r} is not allowed: need a ratio > 0")
+    key = json.dumps({"annulus": [inner, outer, radial, circumferential, progression]})
     path = MESH_CACHE / f"annulus-{hashlib.sha1(key.encode()).hexdigest()[:12]}.msh"
     if comm.rank == 0 and not path.exists():
-        _write_msh(lambda gmsh: _annulus(gmsh, inner, outer, radial, circumferential), 2, path)
+        _write_msh(lambda gmsh: _annulus(gmsh, inner, outer, radial, circumferential, progression), 2, path)
     return _read(path, comm, 2)
 
 
@@ -145,7 +148,7 @@ def _write_msh(build, dim: int, path: Path) -> None:
         gmsh.finalize()
 
 
-def _annulus(gmsh, a: float, b: float, radial: int, circumferential: int) -> None:
+def _annulus(gmsh, a: float, b: float, radial: int, circumferential: int, progression: float) -> None:
     geo = gmsh.model.geo
     centre = geo.addPoint(0, 0, 0)
     p = [geo.addPoint(a, 0, 0), geo.addPoint(b, 0, 0), geo.addPoint(0, b, 0), geo.addPoint(0, a, 0)]
@@ -153,8 +156,11 @@ def _annulus(gmsh, a: float, b: float, radial: int, circumferential: int) -> Non
     y_axis, inner = geo.addLine(p[2], p[3]), geo.addCircleArc(p[3], centre, p[0])
     surface = geo.addPlaneSurface([geo.addCurveLoop([x_axis, outer, y_axis, inner])])
     geo.synchronize()
-    for line, n in ((x_axis, radial), (y_axis, radial), (outer, circumferential), (inner, circumferential)):
-        gmsh.model.mesh.setTransfiniteCurve(line, n + 1)
+    mesh = gmsh.model.mesh
+    mesh.setTransfiniteCurve(x_axis, radial + 1, "Progression", progression)  # runs from the bore
+    mesh.setTransfiniteCurve(y_axis, radial + 1, "Progression", 1.0 / progression)  # runs to the bore
+    for arc in (outer, inner):
+        mesh.setTransfiniteCurve(arc, circumferential + 1)
     gmsh.model.mesh.setTransfiniteSurface(surface, "Alternate")
     gmsh.model.addPhysicalGroup(2, [surface], CELL_TAG)
     for name, curve in (("inner", inner), ("outer", outer), ("x_axis", x_axis), ("y_axis", y_axis)):

@@ -25,6 +25,7 @@ from the residual callback; every failure names its reason instead.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -97,6 +98,9 @@ class NodalStatics:
         self._du = self._J.createVecRight()
         self._ksp = _compat.lu_solver(body.comm, f"flexcreep_{body.name}_statics_")
         self._n_local = bridge.n_points
+        self.residuals: list[float] = []
+        # wall seconds spent in the point updates, the assemblies and the linear solves
+        self.timings = {"update": 0.0, "assembly": 0.0, "solve": 0.0}
 
     def strain(self) -> np.ndarray:
         """ε(u) at the bridge's points, (N, ncomp)."""
@@ -115,8 +119,12 @@ class NodalStatics:
         body = self.body
         scale = max(external.norm(), 1e-300)
         self.residuals = []
+        clock = self.timings
         for iteration in range(max_iterations):
+            start = time.perf_counter()
             stress, tangent = on_every_rank(body.comm, update, self.strain())
+            clock["update"] += time.perf_counter() - start
+            start = time.perf_counter()
             self._write(self._sigma, stress)
             self._write(self._tangent, tangent)
             R = fem.petsc.assemble_vector(self._internal)
@@ -125,16 +133,21 @@ class NodalStatics:
             fem.petsc.set_bc(R, self.bcs, _compat.petsc_vec(self.u), -1.0)
             norm = R.norm()
             self.residuals.append(norm / scale)
+            clock["assembly"] += time.perf_counter() - start
             if not np.isfinite(norm):
                 R.destroy()
                 raise FloatingPointError(f"body {body.name!r}: quasi-static residual is not finite")
             if norm <= rtol * scale:
                 R.destroy()
                 return iteration
+            start = time.perf_counter()
             _compat.reassemble_matrix(self._J, self._jacobian, self.bcs)
+            clock["assembly"] += time.perf_counter() - start
+            start = time.perf_counter()
             self._ksp.setOperators(self._J)
             du = self._du
             self._ksp.solve(R, du)
+            clock["solve"] += time.perf_counter() - start
             R.destroy()
             reason = self._ksp.getConvergedReason()
             if reason <= 0 or not np.isfinite(du.norm()):
