@@ -1,0 +1,113 @@
+#!/usr/bin/env python
+"""flexcreep plasticity benchmark: the point update and the nodal solver's Newton iteration.
+
+    python benchmarks/plasticity.py [--out bench-out] [--quick]
+
+A benchmark, not a test: it measures, prints aligned tables and writes
+``<out>/plasticity.json``. See benchmarks/README.md ("Plasticity benchmark").
+
+1. Point updates per second of ``materials.plasticity.strain_update`` (vectorised numpy,
+   one core): von Mises (radial return) and Tresca (multi-surface return in principal
+   space), 3-D and plane strain, 1e4 and 1e5 points, random strain increments of up to 3
+   yield strains per component (nearly every point yields: the table gives the fraction),
+   perfectly plastic steel from a stress-free state; best of 5 (3 with --quick). Target (issue 11): ≥ 1e6 von Mises
+   point-updates per second per core.
+2. Per Newton iteration of the thick-walled cylinder (demos/thick_cylinder.py, von Mises,
+   P2, plane strain) loaded to Hill's pressures of c = 0.12, 0.14, 0.16 m, at two mesh
+   sizes: wall seconds in the quadrature update (strain at the points and the return
+   mapping), the assembly (∫Bᵀσ and ∫Bᵀ D_alg B) and the linear solve (MUMPS LU), each
+   divided by the number of Newton corrections.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+for folder in (ROOT, ROOT / "demos"):
+    if str(folder) not in sys.path:
+        sys.path.insert(0, str(folder))  # run from a checkout without installing
+
+import numpy as np  # noqa: E402
+import thick_cylinder as cyl  # noqa: E402
+
+from benchmarks.core import banner, bench_args, finish, table, verdict  # noqa: E402
+from flexcreep.materials import tensors  # noqa: E402
+from flexcreep.materials.plasticity import Hardening, strain_update  # noqa: E402
+
+TARGET_RATE = 1e6  # von Mises point-updates per second per core
+E, NU, SY = 200e9, 0.3, 250e6
+G, K = E / (2 * (1 + NU)), E / (3 * (1 - 2 * NU))
+QUICK = {"points": (10_000, 100_000), "repeats": 3, "meshes": ((32, 8), (64, 16))}
+FULL = {"points": (10_000, 100_000), "repeats": 5, "meshes": ((64, 32), (160, 80))}
+
+
+def point_rates(cfg) -> tuple[list[dict], str]:
+    rows, out = [], []
+    rng = np.random.default_rng(1)
+    hardening = Hardening(SY)
+    for model in ("3d", "plane_strain"):
+        n = tensors.ncomp(model)
+        for criterion in ("von_mises", "tresca"):
+            for N in cfg["points"]:
+                increment = rng.uniform(-3, 3, (N, n)) * SY / E
+                if model == "plane_strain":
+                    increment[:, 2] = 0.0  # ε_zz = 0
+                zero = np.zeros((N, n))
+                best = np.inf
+                for _ in range(cfg["repeats"]):
+                    start = time.perf_counter()
+                    r = strain_update(zero, increment, np.zeros(N), zero, G, K, hardening, model, None, criterion)
+                    best = min(best, time.perf_counter() - start)
+                rate = N / best
+                row = {"model": model, "criterion": criterion, "points": N, "seconds": best, "rate": rate,
+                       "yielding": float(r.yielding.mean())}
+                rows.append(row)
+                target = verdict(rate >= TARGET_RATE) if criterion == "von_mises" else "-"
+                out.append([model, criterion, N, f"{row['yielding']:.2f}", f"{best * 1e3:.2f}", f"{rate:.3g}", target])
+    text = table("Point updates (strain_update with its consistent tangent; best of "
+                 f"{cfg['repeats']})", ["layout", "criterion", "points", "yielding", "ms", "updates/s", "≥ 1e6/s"], out)
+    return rows, text
+
+
+def newton_costs(cfg) -> tuple[list[dict], str]:
+    levels = [cyl.hill_pressure(c, "von_mises") for c in (0.12, 0.14, 0.16)]
+    rows, out = [], []
+    for radial, circumferential in cfg["meshes"]:
+        model = cyl.cylinder("von_mises", radial, circumferential)
+        dofs = model.solid.V.dofmap.index_map.size_global * model.solid.dim
+        start = time.perf_counter()
+        steps = model.statics.load_path(model.state, model.pressure, levels, 1e-3 * levels[0])
+        total = time.perf_counter() - start
+        corrections = sum(s.iterations for s in steps)
+        t = model.statics.timings
+        per = {k: v / corrections for k, v in t.items()}
+        row = {"radial": radial, "circumferential": circumferential, "dofs": dofs, "points": model.bridge.n_points,
+               "steps": len(steps), "corrections": corrections, "wall_seconds": total, **{f"{k}_per_iteration": v
+                                                                                         for k, v in per.items()}}
+        rows.append(row)
+        share = t["update"] / sum(t.values())
+        out.append([f"{radial} x {circumferential}", dofs, model.bridge.n_points, corrections,
+                    f"{per['update'] * 1e3:.2f}", f"{per['assembly'] * 1e3:.2f}", f"{per['solve'] * 1e3:.2f}",
+                    f"{share:.0%}", f"{total:.2f}"])
+    text = table("Thick cylinder (von Mises, P2): per Newton correction",
+                 ["cells", "dofs", "points", "corrections", "update ms", "assembly ms", "solve ms", "update share",
+                  "path s"], out)
+    return rows, text
+
+
+def main(argv=None) -> int:
+    args, out = bench_args(__doc__.splitlines()[0], argv, "coarser meshes, fewer repeats (a smoke run)")
+    cfg = QUICK if args.quick else FULL
+    info, t_start = banner("plasticity", args.quick)
+    points, points_text = point_rates(cfg)
+    newton, newton_text = newton_costs(cfg)
+    payload = {"mode": "quick" if args.quick else "full", "config": cfg, "target_rate": TARGET_RATE,
+               "point_updates": points, "newton": newton, "tables": [points_text, newton_text]}
+    return finish(out, "plasticity.json", [], payload, info, t_start)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
