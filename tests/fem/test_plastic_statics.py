@@ -179,3 +179,24 @@ def test_bad_input_is_refused_naming_the_field():
         Solid(quarter_annulus(cyl.A, cyl.B, 16, 4), stress_state="3d")
     with pytest.raises(ValueError, match="criterion = 'mohr'"):
         PlasticState(IsotropicElastic(E=1e9, nu=0.3, density=1.0), Hardening(1e6), 3, "plane_strain", "mohr")
+
+
+def test_a_failed_step_leaves_the_last_converged_state():
+    """Past the limit every step fails: after LimitLoadReached the committed plastic state
+    (σ, p) and the displacement are exactly those recorded at the last converged step
+    (revert and restore, no trace of the failed trials), and that step is the last one the
+    exception lists."""
+    model = cyl.cylinder("von_mises", 16, 4)
+    p_L = cyl.limit_pressure("von_mises")
+    seen = []
+
+    def record(step):
+        seen.append((step.factor, model.state.stress.copy(), model.state.p.copy(), model.statics.u.x.array.copy()))
+
+    with pytest.raises(LimitLoadReached) as reached:
+        model.statics.load_path(model.state, model.pressure, [0.9 * p_L, 1.05 * p_L], 1e-2 * p_L, record, label="p")
+    factor, stress, p, u = seen[-1]
+    assert reached.value.factor == factor == reached.value.steps[-1].factor
+    assert model.state.trial is None
+    assert np.array_equal(model.state.stress, stress) and np.array_equal(model.state.p, p)
+    assert np.array_equal(model.statics.u.x.array, u)
