@@ -194,7 +194,7 @@ def von_mises_return(stress_trial, p_n, backstress_n, G, K, hardening: Hardening
         for _ in range(_NEWTON_MAX):
             s_y, h = hardening.yield_stress(pn + x, sy0[on])
             f = q - (3.0 * g + Hk) * x - s_y
-            if np.all(np.abs(f) <= _NEWTON_RTOL * s_y):
+            if np.all(np.abs(f) <= _NEWTON_RTOL * np.maximum(s_y, q)):  # round-off of q counts too
                 break
             x = np.maximum(x + f / (3.0 * g + Hk + h), 0.0)
         else:
@@ -332,7 +332,7 @@ def creep_plastic_return(stress_trial, p_n, c_n, G, K, hardening: Hardening | No
             s_y, h = hardening.yield_stress(p_n[on] + y, sy0[on])
             rc, rp = x - phi, sbar - s_y
             if np.all((np.abs(rc) <= _NEWTON_RTOL * np.maximum(x, 1e-300) + 1e-300)
-                      & (np.abs(rp) <= _NEWTON_RTOL * s_y)):
+                      & (np.abs(rp) <= _NEWTON_RTOL * np.maximum(s_y, qo))):
                 break
             a, b, c, d = 1.0 + 3.0 * g * phi_s - phi_p, 3.0 * g * phi_s, -3.0 * g, -3.0 * g - h
             det = a * d - b * c
@@ -404,7 +404,7 @@ def _face_return(trial, p_n, G, sy0, hardening, normals):
     for _ in range(_NEWTON_MAX):
         s_y, H = hardening.yield_stress(p_n + x.sum(axis=1), sy0)
         f = rhs0 - 2.0 * G[:, None] * (x @ NtN) - s_y[:, None]
-        if np.all(np.abs(f) <= _NEWTON_RTOL * s_y[:, None]):
+        if np.all(np.abs(f) <= _NEWTON_RTOL * np.maximum(s_y[:, None], np.abs(rhs0))):
             break
         A = 2.0 * G[:, None, None] * NtN + H[:, None, None]
         x = x + np.linalg.solve(A, f[:, :, None])[:, :, 0]
