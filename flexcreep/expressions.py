@@ -29,9 +29,12 @@ import io
 import math
 import tokenize
 from collections.abc import Callable, Mapping, Sequence
+from types import MappingProxyType
 
 import numpy as np
 import sympy
+
+from flexcreep._typing import FloatArray
 
 #: Functions an expression may call, with their number of arguments (None: one or more).
 FUNCTIONS: dict[str, int | None] = {
@@ -41,6 +44,7 @@ FUNCTIONS: dict[str, int | None] = {
 CONSTANTS: dict[str, sympy.Expr] = {"pi": sympy.pi}
 #: Names no variable or parameter may take.
 RESERVED = frozenset(FUNCTIONS) | frozenset(CONSTANTS)
+NO_PARAMETERS: Mapping[str, float] = MappingProxyType({})
 MAX_LENGTH = 2000  # characters: an expression is a formula, not a program
 MAX_EXPONENT = 1000  # |n| of a number raised to a number: 10**10**10 is refused, not computed
 
@@ -58,7 +62,7 @@ def symbol(name: str) -> sympy.Symbol:
     return sympy.Symbol(name, real=True)
 
 
-def allowed_names(variables: Sequence[str], parameters: Mapping[str, float] = ()) -> str:
+def allowed_names(variables: Sequence[str], parameters: Mapping[str, float] = NO_PARAMETERS) -> str:
     """The names an expression may use, as a sentence fragment for error messages."""
     params = f", the scene's [parameters] {', '.join(parameters)}" if parameters else ""
     return f"the variables {', '.join(variables)}{params}, pi and the functions {', '.join(FUNCTIONS)}"
@@ -80,7 +84,8 @@ def check_parameters(parameters: Mapping[str, float], variables: Sequence[str], 
     return checked
 
 
-def parse(text: object, field: str, variables: Sequence[str], parameters: Mapping[str, float] = ()) -> sympy.Expr:
+def parse(text: object, field: str, variables: Sequence[str],
+          parameters: Mapping[str, float] = NO_PARAMETERS) -> sympy.Expr:
     """The sympy expression of ``text`` in ``variables``, with ``parameters`` substituted.
 
     Raises ExpressionError naming ``field`` for anything but the grammar above."""
@@ -126,7 +131,7 @@ def scalar_function(expr: sympy.Expr, variables: Sequence[str], field: str, text
     return evaluate
 
 
-def array_function(expr: sympy.Expr, variables: Sequence[str]) -> Callable[..., np.ndarray]:
+def array_function(expr: sympy.Expr, variables: Sequence[str]) -> Callable[..., FloatArray]:
     """``expr`` compiled to numpy, element-wise (``Min``/``Max`` too: numpy's printer would
     reduce over a tuple). Non-finite values are returned as they are: callers check them
     where they know what a bad value means (``finite_values``)."""
@@ -134,10 +139,12 @@ def array_function(expr: sympy.Expr, variables: Sequence[str]) -> Callable[..., 
     expr = expr.replace(sympy.Min, lambda *a: vmin(*a)).replace(sympy.Max, lambda *a: vmax(*a))
     table = {"_elementwise_min": lambda *a: functools.reduce(np.minimum, a),
              "_elementwise_max": lambda *a: functools.reduce(np.maximum, a)}
-    return sympy.lambdify([symbol(v) for v in variables], expr, modules=[table, "numpy"])
+    compiled: Callable[..., FloatArray] = sympy.lambdify([symbol(v) for v in variables], expr,
+                                                         modules=[table, "numpy"])
+    return compiled
 
 
-def finite_values(values: np.ndarray, field: str, text: str, where: str) -> np.ndarray:
+def finite_values(values: FloatArray, field: str, text: str, where: str) -> FloatArray:
     """``values`` if all are finite, else ExpressionDomainError naming field and ``where``."""
     bad = ~np.isfinite(values)
     if bad.any():

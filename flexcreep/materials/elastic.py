@@ -31,6 +31,8 @@ from typing import Literal
 
 import numpy as np
 
+from flexcreep._typing import FloatArray
+
 from .tensors import LAYOUTS, StressLayout, isotropic_D, stress_layout
 
 __all__ = ["IsotropicElastic", "ElasticModel", "ELASTIC_MODELS"]
@@ -47,7 +49,7 @@ def _as_real(name: str, value: object) -> float:
     if isinstance(value, bool):  # bool is an int subclass; True as a modulus is a bug
         raise ValueError(f"{name} = {value!r} is not allowed: need a real number")
     try:
-        return float(value)  # type: ignore[arg-type]
+        return float(value)  # type: ignore[arg-type]  # what float() refuses raises TypeError, caught below
     except (TypeError, ValueError):
         raise ValueError(f"{name} = {value!r} is not allowed: need a real number") from None
 
@@ -189,7 +191,7 @@ class IsotropicElastic:
             lam = self.lame_lambda
         return lam, mu
 
-    def D(self, model: ElasticModel) -> np.ndarray:
+    def D(self, model: ElasticModel) -> FloatArray:
         """Voigt elasticity matrix [Pa] with engineering shear strains.
 
         ``sigma = D @ eps`` where ``eps`` holds normal strains and engineering shear
@@ -222,4 +224,5 @@ class IsotropicElastic:
         """
         layout = self._layout(model)
         lam, mu = self.lame_parameters(layout)
-        return isotropic_D(lam, mu, layout.full_layout)[np.ix_(layout.inplane, layout.inplane)]
+        D: FloatArray = isotropic_D(lam, mu, layout.full_layout)[np.ix_(layout.inplane, layout.inplane)]
+        return D

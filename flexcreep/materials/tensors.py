@@ -48,13 +48,17 @@ gradient is a *strain-like* (engineering) vector: ``d eps_c = dp * n`` with ``n`
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Any
+from dataclasses import dataclass, field
+from typing import TypeAlias
 
 import numpy as np
+from numpy.typing import ArrayLike
+
+from flexcreep._typing import BoolArray, FloatArray, IndexArray
 
 __all__ = [
     "StressLayout",
+    "Model",
     "THREE_D",
     "PLANE_STRAIN",
     "PLANE_STRESS",
@@ -103,11 +107,13 @@ class StressLayout:
     components: tuple[str, ...]
     full: tuple[str, ...]
     out_of_plane: str
+    inplane: IndexArray = field(init=False, repr=False)
+    """Indices of the element components in the full layout (read-only)."""
 
     def __post_init__(self) -> None:
         if self.out_of_plane not in _OUT_OF_PLANE:
             raise ValueError(f"out_of_plane = {self.out_of_plane!r} is not allowed: need one of {_OUT_OF_PLANE}")
-        inplane = np.array([self.full.index(c) for c in self.components])
+        inplane = np.array([self.full.index(c) for c in self.components], dtype=np.intp)
         inplane.flags.writeable = False
         object.__setattr__(self, "inplane", inplane)
 
@@ -149,7 +155,7 @@ class StressLayout:
         """Tensor indices ``(i, j)`` of the full components."""
         return tuple(_INDEX[c] for c in self.full)
 
-    def complete(self, stress: np.ndarray, zz: Any = None) -> np.ndarray:
+    def complete(self, stress: ArrayLike, zz: ArrayLike | None = None) -> FloatArray:
         """A stress in the full layout: full stresses are returned as they are; element
         (in-plane) stresses get ``sigma_zz = zz``, which is 0 in plane stress and must be
         given in plane strain (where it is not zero)."""
@@ -167,7 +173,7 @@ class StressLayout:
             out[..., 2] = zz
         return out
 
-    def von_mises(self, stress: np.ndarray, zz: Any = None) -> np.ndarray:
+    def von_mises(self, stress: ArrayLike, zz: ArrayLike | None = None) -> FloatArray:
         """Von Mises stress (Eq. 29) of stresses in the full or the element layout (the
         latter completed by :meth:`complete`), shape ``(N,)``."""
         return von_mises(self.complete(stress, zz), self.full_layout)
@@ -178,14 +184,15 @@ class StressLayout:
         in-plane strain ``nu``)."""
         return 1.0 + nu if self.out_of_plane == "strain" else 1.0
 
-    def normal_eigenstrain(self, nu: float, value: np.ndarray) -> np.ndarray:
+    def normal_eigenstrain(self, nu: float, value: ArrayLike) -> FloatArray:
         """Element-layout eigenstrain ``(N, n)`` of isotropic normal strains ``value`` ``(N,)``
         (e.g. the thermal strain ``alpha dT``): ``3d`` ``(1, 1, 1, 0, 0, 0)``,
         ``plane_stress`` ``(1, 1, 0)``, ``plane_strain`` ``(1 + nu)(1, 1, 0)``."""
         unit = self.normal_factor(nu) * np.array([c in ("xx", "yy", "zz") for c in self.components], dtype=float)
-        return np.asarray(value, dtype=float)[:, None] * unit
+        eigenstrain: FloatArray = np.asarray(value, dtype=float)[:, None] * unit
+        return eigenstrain
 
-    def fe_eigenstrain(self, strain: np.ndarray, nu: float) -> np.ndarray:
+    def fe_eigenstrain(self, strain: ArrayLike, nu: float) -> FloatArray:
         """A full-layout eigenstrain (e.g. the creep strain of a point update) as the element
         layout's eigenstrain: its in-plane part, and in plane strain the out-of-plane part
         folded in (with ``eps_zz = 0`` it stresses the plane like ``nu eps_zz (1, 1, 0)``)."""
@@ -200,6 +207,9 @@ THREE_D = StressLayout("3d", ("xx", "yy", "zz", "yz", "xz", "xy"), ("xx", "yy", 
 PLANE_STRAIN = StressLayout("plane_strain", ("xx", "yy", "xy"), ("xx", "yy", "zz", "xy"), "strain")
 PLANE_STRESS = StressLayout("plane_stress", ("xx", "yy", "xy"), ("xx", "yy", "zz", "xy"), "stress")
 
+Model: TypeAlias = StressLayout | str
+"""A layout or its name, as the functions below take it."""
+
 LAYOUTS: dict[str, StressLayout] = {la.name: la for la in (THREE_D, PLANE_STRAIN, PLANE_STRESS)}
 """The three layouts by name."""
 
@@ -207,7 +217,7 @@ INPLANE = PLANE_STRAIN.inplane
 """Indices of ``(xx, yy, xy)`` inside the 4-component ``"plane_strain"`` layout."""
 
 
-def stress_layout(model: Any, field: str = "model") -> StressLayout:
+def stress_layout(model: Model, field: str = "model") -> StressLayout:
     """The :class:`StressLayout` of a name (or the layout itself); an unknown name raises
     ``ValueError`` naming ``field``, the value and the allowed names."""
     if isinstance(model, StressLayout):
@@ -219,7 +229,7 @@ def stress_layout(model: Any, field: str = "model") -> StressLayout:
     return layout
 
 
-def _full(model: Any) -> StressLayout:
+def _full(model: Model) -> StressLayout:
     """The layout of a full-layout function: ``"3d"`` or ``"plane_strain"`` (or the object)."""
     layout = LAYOUTS.get(model) if isinstance(model, str) else model
     if not (isinstance(layout, StressLayout) and layout.point == layout.full):
@@ -227,12 +237,12 @@ def _full(model: Any) -> StressLayout:
     return layout
 
 
-def ncomp(model: Any) -> int:
+def ncomp(model: Model) -> int:
     """Number of Voigt components of a full layout: 6 (``"3d"``) or 4 (``"plane_strain"``)."""
     return _full(model).n_full
 
 
-def shear_mask(model: Any) -> np.ndarray:
+def shear_mask(model: Model) -> BoolArray:
     """Boolean mask of the shear components of the layout."""
     n = ncomp(model)
     mask = np.zeros(n, dtype=bool)
@@ -240,12 +250,12 @@ def shear_mask(model: Any) -> np.ndarray:
     return mask
 
 
-def identity(model: Any) -> np.ndarray:
+def identity(model: Model) -> FloatArray:
     """Voigt vector of the second-order identity: ones on the normal components."""
     return (~shear_mask(model)).astype(np.float64)
 
 
-def _as_points(v: np.ndarray, model: Any) -> np.ndarray:
+def _as_points(v: ArrayLike, model: Model) -> FloatArray:
     a = np.asarray(v, dtype=np.float64)
     layout = _full(model)
     if a.shape[-1:] != (layout.n_full,):
@@ -256,27 +266,28 @@ def _as_points(v: np.ndarray, model: Any) -> np.ndarray:
     return a
 
 
-def to_engineering(v: np.ndarray, model: Any) -> np.ndarray:
+def to_engineering(v: ArrayLike, model: Model) -> FloatArray:
     """Tensor-convention Voigt vector -> engineering convention (shear entries doubled)."""
     a = _as_points(v, model).copy()
     a[..., _NORMAL:] *= 2.0
     return a
 
 
-def to_tensor(v: np.ndarray, model: Any) -> np.ndarray:
+def to_tensor(v: ArrayLike, model: Model) -> FloatArray:
     """Engineering-convention Voigt vector -> tensor convention (shear entries halved)."""
     a = _as_points(v, model).copy()
     a[..., _NORMAL:] *= 0.5
     return a
 
 
-def trace(v: np.ndarray, model: Any) -> np.ndarray:
+def trace(v: ArrayLike, model: Model) -> FloatArray:
     """Trace (sum of the normal components) of a Voigt vector, shape ``(N,)``."""
     a = _as_points(v, model)
-    return a[..., 0] + a[..., 1] + a[..., 2]
+    tr: FloatArray = a[..., 0] + a[..., 1] + a[..., 2]
+    return tr
 
 
-def deviator(stress: np.ndarray, model: Any) -> np.ndarray:
+def deviator(stress: ArrayLike, model: Model) -> FloatArray:
     """Deviator ``s = sigma - tr(sigma)/3 I`` (paper Eq. 30) of stress-like Voigt vectors.
 
     Works equally for strain-like vectors (shear entries are left unchanged).
@@ -287,24 +298,26 @@ def deviator(stress: np.ndarray, model: Any) -> np.ndarray:
     return s
 
 
-def _ss(s: np.ndarray) -> np.ndarray:
+def _ss(s: FloatArray) -> FloatArray:
     """``s : s`` for stress-like Voigt vectors (shear components counted twice)."""
-    return np.sum(s[..., :_NORMAL] ** 2, axis=-1) + 2.0 * np.sum(s[..., _NORMAL:] ** 2, axis=-1)
+    ss: FloatArray = np.sum(s[..., :_NORMAL] ** 2, axis=-1) + 2.0 * np.sum(s[..., _NORMAL:] ** 2, axis=-1)
+    return ss
 
 
-def von_mises(stress: np.ndarray, model: Any) -> np.ndarray:
+def von_mises(stress: ArrayLike, model: Model) -> FloatArray:
     """Von Mises equivalent stress ``sigma_bar = sqrt(3/2 s:s)`` [same unit as stress].
 
     Identical to the paper's Eq. 29,
     ``sqrt(1/2[(s1-s2)^2 + (s2-s3)^2 + (s3-s1)^2] + 3(s12^2 + s23^2 + s31^2))``.
     Returns shape ``(N,)`` (a scalar array for a single vector).
     """
-    return np.sqrt(1.5 * _ss(deviator(stress, model)))
+    sbar: FloatArray = np.sqrt(1.5 * _ss(deviator(stress, model)))
+    return sbar
 
 
 def flow_direction(
-    stress: np.ndarray, model: Any, *, engineering: bool = True
-) -> tuple[np.ndarray, np.ndarray]:
+    stress: ArrayLike, model: Model, *, engineering: bool = True
+) -> tuple[FloatArray, FloatArray]:
     """Prandtl--Reuss direction ``n = 3 s / (2 sigma_bar)`` (paper Eq. 31) and ``sigma_bar``.
 
     Parameters
@@ -335,7 +348,7 @@ def flow_direction(
     return n, sbar
 
 
-def deviatoric_projector(model: Any) -> np.ndarray:
+def deviatoric_projector(model: Model) -> FloatArray:
     """Matrix ``P`` with ``P @ eps = dev(eps)`` in tensor components, ``eps`` engineering.
 
     So ``2 G P`` maps an engineering strain to the deviatoric stress; normal block
@@ -349,7 +362,7 @@ def deviatoric_projector(model: Any) -> np.ndarray:
     return P
 
 
-def isotropic_D(lam: float, mu: float, model: Any) -> np.ndarray:
+def isotropic_D(lam: float, mu: float, model: Model) -> FloatArray:
     """Isotropic elasticity matrix of a full layout (engineering shear strains) [Pa].
 
     ``sigma = lam tr(eps) I + 2 mu eps``; for ``"3d"`` identical to
@@ -364,7 +377,7 @@ def isotropic_D(lam: float, mu: float, model: Any) -> np.ndarray:
     return D
 
 
-def to_matrix(v: np.ndarray, model: Any, *, engineering: bool = False) -> np.ndarray:
+def to_matrix(v: ArrayLike, model: Model, *, engineering: bool = False) -> FloatArray:
     """Voigt vectors ``(N, ncomp)`` -> symmetric 3x3 tensors ``(N, 3, 3)``.
 
     ``engineering=True`` for strain-like input (shear entries are halved).
@@ -379,7 +392,7 @@ def to_matrix(v: np.ndarray, model: Any, *, engineering: bool = False) -> np.nda
     return out
 
 
-def from_matrix(m: np.ndarray, model: Any, *, engineering: bool = False) -> np.ndarray:
+def from_matrix(m: ArrayLike, model: Model, *, engineering: bool = False) -> FloatArray:
     """Symmetric tensors ``(N, 3, 3)`` -> Voigt vectors (shears doubled if ``engineering``).
 
     For ``"plane_strain"`` the transverse shears ``yz, xz`` are dropped.
@@ -390,7 +403,7 @@ def from_matrix(m: np.ndarray, model: Any, *, engineering: bool = False) -> np.n
     return np.stack(cols, axis=-1)
 
 
-def condense(C: np.ndarray, keep: np.ndarray, drop: np.ndarray) -> np.ndarray:
+def condense(C: ArrayLike, keep: ArrayLike, drop: ArrayLike) -> FloatArray:
     """Static condensation ``C_kk - C_kd C_dd^-1 C_dk`` of tangents ``(N, n, n)``.
 
     The tangent of ``sigma_keep`` with respect to ``eps_keep`` when ``sigma_drop = 0`` is
@@ -403,4 +416,5 @@ def condense(C: np.ndarray, keep: np.ndarray, drop: np.ndarray) -> np.ndarray:
     Ckd = C[..., keep[:, None], drop[None, :]]
     Cdk = C[..., drop[:, None], keep[None, :]]
     Cdd = C[..., drop[:, None], drop[None, :]]
-    return Ckk - Ckd @ np.linalg.solve(Cdd, Cdk)
+    condensed: FloatArray = Ckk - Ckd @ np.linalg.solve(Cdd, Cdk)
+    return condensed
