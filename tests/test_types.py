@@ -14,8 +14,6 @@ ROOT = Path(__file__).parents[1]
 
 def test_mypy_is_clean():
     mypy = Path(sys.executable).with_name("mypy")
-    # The cache belongs to the interpreter whose numpy stubs it holds (kept out of the tree).
-    cache = Path(sys.prefix) / ".mypy_cache"
-    result = subprocess.run([str(mypy), "--config-file", str(ROOT / "pyproject.toml"), "--cache-dir", str(cache)],
-                            capture_output=True, text=True, cwd=ROOT)
+    result = subprocess.run([str(mypy), "--config-file", str(ROOT / "pyproject.toml")],
+                            capture_output=True, text=True, cwd=ROOT)  # cache: ROOT/.mypy_cache (git-ignored)
     assert result.returncode == 0, result.stdout + result.stderr

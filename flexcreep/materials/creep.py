@@ -54,10 +54,13 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, TypeAlias, overload
 
 import numpy as np
+import sympy
+from numpy.typing import ArrayLike
 
+from flexcreep._typing import FloatArray
 from flexcreep.expressions import array_function, check_parameters, parse, symbol
 
 __all__ = [
@@ -76,7 +79,11 @@ __all__ = [
 GAS_CONSTANT = 8.314
 """Default molar gas constant R [J/(mol K)] of the Arrhenius factor."""
 
-Triple = tuple[np.ndarray, np.ndarray, np.ndarray]
+Triple: TypeAlias = tuple[FloatArray, FloatArray, FloatArray]
+Times: TypeAlias = float | FloatArray
+"""A time, or per point times (the engine's sub-steps)."""
+Factor: TypeAlias = float | FloatArray
+"""The Arrhenius factor: 1.0 without temperature dependence, else per point."""
 
 
 # --------------------------------------------------------------------------- checks
@@ -85,7 +92,7 @@ def _real(name: str, value: object) -> float:
     if isinstance(value, bool):
         raise ValueError(f"{name} = {value!r} is not allowed: need a real number")
     try:
-        return float(value)  # type: ignore[arg-type]
+        return float(value)  # type: ignore[arg-type]  # what float() refuses raises TypeError, caught below
     except (TypeError, ValueError):
         raise ValueError(f"{name} = {value!r} is not allowed: need a real number") from None
 
@@ -106,18 +113,22 @@ def _positive(name: str, value: object, unit: str) -> float:
     return v
 
 
-def _check_times(t0: Any, t1: Any) -> tuple[Any, Any]:
+@overload
+def _check_times(t0: float, t1: float) -> tuple[float, float]: ...
+@overload
+def _check_times(t0: ArrayLike, t1: ArrayLike) -> tuple[Times, Times]: ...
+def _check_times(t0: ArrayLike, t1: ArrayLike) -> tuple[Times, Times]:
     """Validate a step ``0 <= t0 <= t1 < inf``: two floats, or (per point) two arrays."""
     if np.ndim(t0) == 0 and np.ndim(t1) == 0:
-        t0 = _real("t0", t0)
-        t1 = _real("t1", t1)
-        if not (t0 >= 0.0 and math.isfinite(t0)):
+        f0 = _real("t0", t0)
+        f1 = _real("t1", t1)
+        if not (f0 >= 0.0 and math.isfinite(f0)):
             raise ValueError(
-                f"t0 = {t0!r} is not allowed: need 0 <= t0 < inf (time since the start of creep, s)"
+                f"t0 = {f0!r} is not allowed: need 0 <= t0 < inf (time since the start of creep, s)"
             )
-        if not (t1 >= t0 and math.isfinite(t1)):
-            raise ValueError(f"t1 = {t1!r} is not allowed: need t0 = {t0!r} <= t1 < inf (s)")
-        return t0, t1
+        if not (f1 >= f0 and math.isfinite(f1)):
+            raise ValueError(f"t1 = {f1!r} is not allowed: need t0 = {f0!r} <= t1 < inf (s)")
+        return f0, f1
     a0, a1 = np.broadcast_arrays(np.asarray(t0, dtype=np.float64), np.asarray(t1, dtype=np.float64))
     if a0.min(initial=0.0) >= 0.0 and (a1 - a0).min(initial=0.0) >= 0.0 and math.isfinite(a1.sum()):
         return a0, a1
@@ -131,7 +142,11 @@ def _check_times(t0: Any, t1: Any) -> tuple[Any, Any]:
     return a0, a1
 
 
-def check_temperature(T: Any, shape: tuple[int, ...] | None = None) -> np.ndarray | None:
+@overload
+def check_temperature(T: None, shape: tuple[int, ...] | None = None) -> None: ...
+@overload
+def check_temperature(T: ArrayLike, shape: tuple[int, ...] | None = None) -> FloatArray: ...
+def check_temperature(T: ArrayLike | None, shape: tuple[int, ...] | None = None) -> FloatArray | None:
     """Validate a temperature field [K]: ``None`` or values with ``0 < T < inf``.
 
     Returns ``None`` or a float array (broadcast to ``shape`` if given).  A bad value raises
@@ -155,7 +170,7 @@ def check_temperature(T: Any, shape: tuple[int, ...] | None = None) -> np.ndarra
     return a
 
 
-def _pow(s: np.ndarray, m: float) -> tuple[np.ndarray, np.ndarray]:
+def _pow(s: FloatArray, m: float) -> tuple[FloatArray, FloatArray]:
     """``s^m`` and its derivative ``m s^(m-1)`` for ``s >= 0`` (inf at 0 if ``m < 1``)."""
     with np.errstate(divide="ignore", invalid="ignore"):
         return np.power(s, m), m * np.power(s, m - 1.0)
@@ -176,7 +191,7 @@ class CreepLaw:
         Prefix of validation messages (excluded from equality).
     """
 
-    arrhenius: Any = field(default=None, kw_only=True)
+    arrhenius: Any = field(default=None, kw_only=True)  # Q, (Q,) or (Q, R) given; (Q, R) once checked
     name: str = field(default="creep", kw_only=True, compare=False)
 
     def __post_init__(self) -> None:
@@ -200,7 +215,7 @@ class CreepLaw:
         pass
 
     # ---------------------------------------------------------------- temperature
-    def rate_factor(self, T: Any = None) -> np.ndarray | float:
+    def rate_factor(self, T: ArrayLike | None = None) -> Factor:
         """``theta = exp(-Q / (R T))`` (or ``1.0`` without ``arrhenius``); ``T`` in kelvin.
 
         The single place where temperature enters a law's rate.
@@ -214,17 +229,18 @@ class CreepLaw:
             )
         Tk = check_temperature(T)
         Q, R = self.arrhenius
-        return np.exp(-Q / (R * Tk))
+        theta: FloatArray = np.exp(-Q / (R * Tk))
+        return theta
 
     # ------------------------------------------------------------------ interface
     def increment(
         self,
-        sigma: Any,
-        p1: Any,
-        t0: float,
-        t1: float,
-        T: Any = None,
-        p0: Any = None,
+        sigma: ArrayLike,
+        p1: ArrayLike,
+        t0: Times,
+        t1: Times,
+        T: ArrayLike | None = None,
+        p0: ArrayLike | None = None,
     ) -> Triple:
         """Implicit increment of ``p`` over ``[t0, t1]`` at end-of-step values.
 
@@ -251,42 +267,45 @@ class CreepLaw:
             ``phi`` [-], ``d phi / d sigma`` [1/Pa] and ``d phi / d p1`` [-], each ``(N,)``.
         """
         t0, t1 = _check_times(t0, t1)
-        s = np.maximum(np.asarray(sigma, dtype=np.float64), 0.0)
+        s: FloatArray = np.maximum(np.asarray(sigma, dtype=np.float64), 0.0)
         p1a = np.asarray(p1, dtype=np.float64)
         s, p1a = np.broadcast_arrays(s, p1a)
         theta = self.rate_factor(T)
         return self._increment(s, p1a, p0, t0, t1, T, theta)
 
     def dphi_dp0(
-        self, sigma: Any, p1: Any, t0: Any, t1: Any, T: Any = None, p0: Any = None
-    ) -> np.ndarray:
+        self, sigma: ArrayLike, p1: ArrayLike, t0: Times, t1: Times, T: ArrayLike | None = None,
+        p0: ArrayLike | None = None
+    ) -> FloatArray:
         """``d phi / d p0`` at fixed ``sigma`` and ``p1`` (arguments as :meth:`increment`).
 
         Zero for every law but :class:`BaileyNortonStrain`, the one that integrates from the
         start-of-step ``p0``.  The engine needs it to chain its tangent through sub-steps.
         """
         t0, t1 = _check_times(t0, t1)
-        s = np.maximum(np.asarray(sigma, dtype=np.float64), 0.0)
+        s: FloatArray = np.maximum(np.asarray(sigma, dtype=np.float64), 0.0)
         s = np.broadcast_to(s, np.broadcast(s, np.asarray(p1, dtype=np.float64)).shape)
         return self._dphi_dp0(s, p0, t0, t1, self.rate_factor(T))
 
-    def _dphi_dp0(self, s, p0, t0, t1, theta) -> np.ndarray:
+    def _dphi_dp0(self, s: FloatArray, p0: ArrayLike | None, t0: Times, t1: Times, theta: Factor) -> FloatArray:
         return np.zeros_like(s)
 
-    def rate(self, sigma: Any, p: Any, t: float, T: Any = None) -> np.ndarray:
+    def rate(self, sigma: ArrayLike, p: ArrayLike, t: float, T: ArrayLike | None = None) -> FloatArray:
         """Instantaneous equivalent creep rate ``pdot`` [1/s] at ``(sigma, p, t, T)``."""
         t, _ = _check_times(t, t)
-        s = np.maximum(np.asarray(sigma, dtype=np.float64), 0.0)
+        s: FloatArray = np.maximum(np.asarray(sigma, dtype=np.float64), 0.0)
         pa = np.asarray(p, dtype=np.float64)
         s, pa = np.broadcast_arrays(s, pa)
         theta = self.rate_factor(T)
         with np.errstate(divide="ignore", invalid="ignore"):
             return self._rate(s, pa, t, T, theta)
 
-    def _increment(self, s, p1, p0, t0, t1, T, theta) -> Triple:  # pragma: no cover
+    def _increment(self, s: FloatArray, p1: FloatArray, p0: ArrayLike | None, t0: Times, t1: Times, T: ArrayLike | None,
+                   theta: Factor) -> Triple:  # pragma: no cover
         raise NotImplementedError
 
-    def _rate(self, s, p, t, T, theta) -> np.ndarray:  # pragma: no cover
+    def _rate(self, s: FloatArray, p: FloatArray, t: float, T: ArrayLike | None,
+              theta: Factor) -> FloatArray:  # pragma: no cover
         raise NotImplementedError
 
 
@@ -301,16 +320,17 @@ class TimeHardeningLaw(CreepLaw):
     be floats or per-point arrays (the engine's sub-steps).
     """
 
-    def _terms(self, s: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
+    def _terms(self, s: FloatArray) -> list[tuple[FloatArray, FloatArray]]:
         raise NotImplementedError  # pragma: no cover
 
-    def _dg(self, t0: Any, t1: Any) -> list[Any]:
+    def _dg(self, t0: Times, t1: Times) -> list[Times]:
         raise NotImplementedError  # pragma: no cover
 
     def _gdot(self, t: float) -> list[float]:
         raise NotImplementedError  # pragma: no cover
 
-    def _increment(self, s, p1, p0, t0, t1, T, theta) -> Triple:
+    def _increment(self, s: FloatArray, p1: FloatArray, p0: ArrayLike | None, t0: Times, t1: Times, T: ArrayLike | None,
+                   theta: Factor) -> Triple:
         phi = np.zeros_like(s)
         dphi = np.zeros_like(s)
         for (F, dF), dg in zip(self._terms(s), self._dg(t0, t1)):
@@ -320,20 +340,21 @@ class TimeHardeningLaw(CreepLaw):
                 dphi = dphi + np.where(on, dF * dg, 0.0)
         return phi * theta, dphi * theta, np.zeros_like(s)
 
-    def _rate(self, s, p, t, T, theta) -> np.ndarray:
+    def _rate(self, s: FloatArray, p: FloatArray, t: float, T: ArrayLike | None, theta: Factor) -> FloatArray:
         out = np.zeros_like(s)
         for (F, _), gd in zip(self._terms(s), self._gdot(t)):
             out = out + F * gd
         return out * theta
 
 
-def _dpow(t0: Any, t1: Any, n: float) -> np.ndarray:
+def _dpow(t0: Times, t1: Times, n: float) -> FloatArray:
     """``t1^n - t0^n`` without cancellation for ``0 <= t0 <= t1`` (floats or arrays)."""
-    t0, t1 = np.asarray(t0, dtype=np.float64), np.asarray(t1, dtype=np.float64)
-    pos = t0 > 0.0
+    a0, a1 = np.asarray(t0, dtype=np.float64), np.asarray(t1, dtype=np.float64)
+    pos = a0 > 0.0
     with np.errstate(divide="ignore", invalid="ignore"):
-        late = np.power(t0, n) * np.expm1(n * np.log1p((t1 - t0) / np.where(pos, t0, 1.0)))
-    return np.where(t1 == t0, 0.0, np.where(pos, late, np.power(t1, n)))
+        late = np.power(a0, n) * np.expm1(n * np.log1p((a1 - a0) / np.where(pos, a0, 1.0)))
+    d: FloatArray = np.where(a1 == a0, 0.0, np.where(pos, late, np.power(a1, n)))
+    return d
 
 
 @dataclass(frozen=True)
@@ -355,14 +376,14 @@ class Norton(TimeHardeningLaw):
         object.__setattr__(self, "A", _nonneg(f"{self.name}.A", self.A, "Pa^-n s^-1"))
         object.__setattr__(self, "n", _positive(f"{self.name}.n", self.n, "stress exponent, -"))
 
-    def _terms(self, s):
+    def _terms(self, s: FloatArray) -> list[tuple[FloatArray, FloatArray]]:
         F, dF = _pow(s, self.n)
         return [(self.A * F, self.A * dF)]
 
-    def _dg(self, t0, t1):
+    def _dg(self, t0: Times, t1: Times) -> list[Times]:
         return [t1 - t0]
 
-    def _gdot(self, t):
+    def _gdot(self, t: float) -> list[float]:
         return [1.0]
 
 
@@ -393,14 +414,14 @@ class BaileyNortonTime(TimeHardeningLaw):
         object.__setattr__(self, "m", _positive(f"{self.name}.m", self.m, "stress exponent, -"))
         object.__setattr__(self, "n", _positive(f"{self.name}.n", self.n, "time exponent, -"))
 
-    def _terms(self, s):
+    def _terms(self, s: FloatArray) -> list[tuple[FloatArray, FloatArray]]:
         F, dF = _pow(s, self.m)
         return [(self.A * F, self.A * dF)]
 
-    def _dg(self, t0, t1):
+    def _dg(self, t0: Times, t1: Times) -> list[Times]:
         return [_dpow(t0, t1, self.n)]
 
-    def _gdot(self, t):
+    def _gdot(self, t: float) -> list[float]:
         if t > 0 or self.n >= 1.0:
             return [self.n * float(t) ** (self.n - 1.0)]
         return [np.inf]  # t^(n-1) at t = 0 for n < 1
@@ -442,10 +463,10 @@ class Andrade(TimeHardeningLaw):
         object.__setattr__(self, "kappa", _nonneg(f"{self.name}.kappa", self.kappa, "1/s"))
         object.__setattr__(self, "E", _positive(f"{self.name}.E", self.E, "modulus, Pa"))
 
-    def _terms(self, s):
-        return [(s / self.E, np.full_like(s, 1.0 / self.E))]
+    def _terms(self, s: FloatArray) -> list[tuple[FloatArray, FloatArray]]:
+        return [(np.divide(s, self.E), np.full_like(s, 1.0 / self.E))]  # np.divide: s / E, typed float64
 
-    def _dg(self, t0, t1):
+    def _dg(self, t0: Times, t1: Times) -> list[Times]:
         b, k = self.beta, self.kappa
         t0, t1 = np.asarray(t0, dtype=np.float64), np.asarray(t1, dtype=np.float64)
         dt = t1 - t0
@@ -456,7 +477,7 @@ class Andrade(TimeHardeningLaw):
         # g(t1) - g(t0) = e^(k t0) [(1 + b c1) expm1(k dt) + b (c1 - c0)]
         return [np.exp(k * t0) * ((1.0 + b * c1) * np.expm1(k * dt) + b * dc)]
 
-    def _gdot(self, t):
+    def _gdot(self, t: float) -> list[float]:
         b, k = self.beta, self.kappa
         c = t ** (1.0 / 3.0)
         transient = (b / 3.0) / (c * c) if t > 0 else (np.inf if b > 0 else 0.0)
@@ -498,17 +519,17 @@ class Garofalo(TimeHardeningLaw):
         object.__setattr__(self, "C_s", _nonneg(f"{pre}.C_s", self.C_s, "Pa^-n s^-1"))
         object.__setattr__(self, "n", _positive(f"{pre}.n", self.n, "stress exponent, -"))
 
-    def _terms(self, s):
+    def _terms(self, s: FloatArray) -> list[tuple[FloatArray, FloatArray]]:
         Ft, dFt = _pow(s, self.q)
         Fs, dFs = _pow(s, self.n)
         return [(self.C_t * Ft, self.C_t * dFt), (self.C_s * Fs, self.C_s * dFs)]
 
-    def _dg(self, t0, t1):
+    def _dg(self, t0: Times, t1: Times) -> list[Times]:
         # (1 - e^(-r t1)) - (1 - e^(-r t0)) = e^(-r t0) (-expm1(-r dt))
         t0, t1 = np.asarray(t0, dtype=np.float64), np.asarray(t1, dtype=np.float64)
         return [np.exp(-self.r * t0) * -np.expm1(-self.r * (t1 - t0)), t1 - t0]
 
-    def _gdot(self, t):
+    def _gdot(self, t: float) -> list[float]:
         return [self.r * math.exp(-self.r * t), 1.0]
 
 
@@ -552,7 +573,8 @@ class BaileyNortonStrain(CreepLaw):
         object.__setattr__(self, "m", _positive(f"{self.name}.m", self.m, "stress exponent, -"))
         object.__setattr__(self, "n", _positive(f"{self.name}.n", self.n, "time exponent, -"))
 
-    def _increment(self, s, p1, p0, t0, t1, T, theta) -> Triple:
+    def _increment(self, s: FloatArray, p1: FloatArray, p0: ArrayLike | None, t0: Times, t1: Times, T: ArrayLike | None,
+                   theta: Factor) -> Triple:
         p0a, w0, dw, coef, dsp = self._substitution(s, p0, t0, t1, theta)
         n, m = self.n, self.m
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
@@ -567,7 +589,8 @@ class BaileyNortonStrain(CreepLaw):
             dphi = np.where(coef == 0.0, 0.0, dphi)  # no step
         return phi, dphi, np.zeros_like(s)
 
-    def _substitution(self, s, p0, t0, t1, theta):
+    def _substitution(self, s: FloatArray, p0: ArrayLike | None, t0: Times, t1: Times,
+                      theta: Factor) -> tuple[FloatArray, FloatArray, FloatArray, Factor, FloatArray]:
         """``p0``, ``w0 = p0^(1/n)``, the step's ``dw``, its coefficient and ``d sigma^(m/n)``."""
         if p0 is None:
             raise ValueError(
@@ -585,16 +608,17 @@ class BaileyNortonStrain(CreepLaw):
             dw = np.where(coef == 0.0, 0.0, coef * sp)  # increment of w = p^(1/n)
         return p0a, np.power(p0a, 1.0 / n), dw, coef, dsp
 
-    def _dphi_dp0(self, s, p0, t0, t1, theta) -> np.ndarray:
+    def _dphi_dp0(self, s: FloatArray, p0: ArrayLike | None, t0: Times, t1: Times, theta: Factor) -> FloatArray:
         """``d phi/d p0 = (w0/w1)^(1-n) - 1`` (from ``p1 = w1^n``, ``w1 = p0^(1/n) + dw``); at
         ``p0 = 0`` its limit: -1, 0 or inf for ``n < 1``, ``n = 1``, ``n > 1``."""
         p0a, w0, dw, _, _ = self._substitution(s, p0, t0, t1, theta)
         with np.errstate(divide="ignore", invalid="ignore"):
             w1 = w0 + dw
             ratio = np.where(w1 > 0.0, w0 / np.where(w1 > 0.0, w1, 1.0), 1.0)
-            return np.power(ratio, 1.0 - self.n) - 1.0
+            d: FloatArray = np.power(ratio, 1.0 - self.n) - 1.0
+            return d
 
-    def _rate(self, s, p, t, T, theta) -> np.ndarray:
+    def _rate(self, s: FloatArray, p: FloatArray, t: float, T: ArrayLike | None, theta: Factor) -> FloatArray:
         """Eq. 6; infinite at ``p = 0`` for ``n < 1`` (zero where ``sigma = 0``)."""
         n = self.n
         r = theta * self.A ** (1.0 / n) * n * np.power(s, self.m / n) * np.power(p, 1.0 - 1.0 / n)
@@ -629,6 +653,13 @@ class RateExpression(CreepLaw):
 
     text: str
     parameters: Mapping[str, float] = field(default_factory=dict, hash=False)
+    # compiled by _validate: the expression, whether it uses T, and numpy functions of it
+    # and of its derivatives in sigma and p
+    _expr: sympy.Expr = field(init=False, repr=False, compare=False)
+    _uses_T: bool = field(init=False, repr=False, compare=False)
+    _f: Callable[..., FloatArray] = field(init=False, repr=False, compare=False)
+    _fs: Callable[..., FloatArray] = field(init=False, repr=False, compare=False)
+    _fp: Callable[..., FloatArray] = field(init=False, repr=False, compare=False)
 
     def _validate(self) -> None:
         import sympy
@@ -649,12 +680,13 @@ class RateExpression(CreepLaw):
             object.__setattr__(self, attr, array_function(e, _VARIABLES))
 
     @property
-    def expression(self):
+    def expression(self) -> sympy.Expr:
         """The parsed sympy expression (parameters substituted)."""
-        return self._expr  # type: ignore[attr-defined]
+        return self._expr
 
-    def _eval(self, fn: Callable, s, p, t, T) -> np.ndarray:
-        if self._uses_T and T is None:  # type: ignore[attr-defined]
+    def _eval(self, fn: Callable[..., FloatArray], s: FloatArray, p: FloatArray, t: Times,
+              T: ArrayLike | None) -> FloatArray:
+        if self._uses_T and T is None:
             raise ValueError(
                 f"T = None is not allowed: {self.name}.expression = {self.text!r} uses T (kelvin)"
             )
@@ -663,24 +695,25 @@ class RateExpression(CreepLaw):
             val = fn(s, p, np.asarray(t, dtype=np.float64), Tv)
         return np.array(np.broadcast_to(np.asarray(val, dtype=np.float64), s.shape))
 
-    def _increment(self, s, p1, p0, t0, t1, T, theta) -> Triple:
+    def _increment(self, s: FloatArray, p1: FloatArray, p0: ArrayLike | None, t0: Times, t1: Times, T: ArrayLike | None,
+                   theta: Factor) -> Triple:
         dt = t1 - t0
         if np.all(dt == 0.0):
             z = np.zeros_like(s)
             return z, z.copy(), z.copy()
-        f = self._eval(self._f, s, p1, t1, T)  # type: ignore[attr-defined]
-        fs = self._eval(self._fs, s, p1, t1, T)  # type: ignore[attr-defined]
-        fp = self._eval(self._fp, s, p1, t1, T)  # type: ignore[attr-defined]
+        f = self._eval(self._f, s, p1, t1, T)
+        fs = self._eval(self._fs, s, p1, t1, T)
+        fp = self._eval(self._fp, s, p1, t1, T)
         c = dt * theta
         on = c != 0.0  # no step: no increment, whatever the rate
-        return tuple(np.where(on, c * v, 0.0) for v in (f, fs, fp))  # type: ignore[return-value]
+        return np.where(on, c * f, 0.0), np.where(on, c * fs, 0.0), np.where(on, c * fp, 0.0)
 
-    def _rate(self, s, p, t, T, theta) -> np.ndarray:
-        return theta * self._eval(self._f, s, p, t, T)  # type: ignore[attr-defined]
+    def _rate(self, s: FloatArray, p: FloatArray, t: float, T: ArrayLike | None, theta: Factor) -> FloatArray:
+        return theta * self._eval(self._f, s, p, t, T)
 
 
 #: Scene name of each law -> (class, the scene fields it takes, in constructor order).
-LAWS: dict[str, tuple[type, tuple[str, ...]]] = {
+LAWS: dict[str, tuple[type[CreepLaw], tuple[str, ...]]] = {
     "norton": (Norton, ("A", "n")),
     "bailey_norton_time": (BaileyNortonTime, ("A", "m", "n")),
     "bailey_norton_strain": (BaileyNortonStrain, ("A", "m", "n")),

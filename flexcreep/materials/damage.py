@@ -35,8 +35,11 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
+from flexcreep._typing import BoolArray, FloatArray, IndexArray
 from flexcreep.materials import tensors
+from flexcreep.materials.creep import CreepLaw
 from flexcreep.materials.plasticity import ReturnResult, creep_plastic_return
 
 __all__ = ["CreepRupture", "KachanovRabotnov", "DamageResult", "creep_damage_return"]
@@ -50,7 +53,7 @@ _MAX_ITER = 100
 class CreepRupture(ArithmeticError):
     """Damage reached its critical value at some points (``on_rupture = "stop"``)."""
 
-    def __init__(self, message: str, points: np.ndarray):
+    def __init__(self, message: str, points: IndexArray) -> None:
         super().__init__(message)
         self.points = points
 
@@ -72,7 +75,7 @@ class KachanovRabotnov:
     on_rupture: str = "stop"
     name: str = "damage"
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         n = self.name
         checks = [("B", self.B >= 0, "B >= 0 (Pa^-chi s^-1)"), ("chi", self.chi > 0, "chi > 0"),
                   ("phi", self.phi > -1, "phi > -1"), ("critical", 0 < self.critical < 1, "0 < critical < 1"),
@@ -90,7 +93,7 @@ class KachanovRabotnov:
             raise ValueError(f"{n}.on_rupture = {self.on_rupture!r} is not allowed: need one of "
                              f"{', '.join(ON_RUPTURE)}")
 
-    def rupture_measure(self, stress: np.ndarray, model: str) -> tuple[np.ndarray, np.ndarray]:
+    def rupture_measure(self, stress: FloatArray, model: tensors.Model) -> tuple[FloatArray, FloatArray]:
         """σ_r of stresses (N, ncomp) and its gradient ∂σ_r/∂σ as engineering (strain-like) vectors."""
         n_e, s_e = tensors.flow_direction(stress, model)
         if self.rupture_stress == "von_mises":
@@ -113,13 +116,14 @@ class KachanovRabotnov:
 class DamageResult(ReturnResult):
     """The creep return on the effective stress, with the damage at the end of the step."""
 
-    damage: np.ndarray | None = None  # ω_{n+1} (N,)
-    effective_stress: np.ndarray | None = None  # σ̃ (N, ncomp)
-    ruptured: np.ndarray | None = None  # bool (N,): at ω_c
+    damage: FloatArray | None = None  # ω_{n+1} (N,)
+    effective_stress: FloatArray | None = None  # σ̃ (N, ncomp)
+    ruptured: BoolArray | None = None  # bool (N,): at ω_c
 
 
-def creep_damage_return(effective_trial, c_n, damage_n, G, K, law, damage: KachanovRabotnov, t0: float,
-                        t1: float, model: str = "3d", T=None) -> DamageResult:
+def creep_damage_return(effective_trial: FloatArray, c_n: FloatArray, damage_n: ArrayLike, G: float | FloatArray,
+                        K: float | FloatArray, law: CreepLaw, damage: KachanovRabotnov, t0: float, t1: float,
+                        model: str = "3d", T: ArrayLike | None = None) -> DamageResult:
     """One step of creep with damage from the effective trial stress D(ε − ε_c,n − ε_th) (N, ncomp):
     the nominal stress, its tangent, Δc (``creep_increment``) and ω_{n+1}."""
     creep = creep_plastic_return(effective_trial, 0.0, c_n, G, K, None, law, t0, t1, model, T)
@@ -133,7 +137,7 @@ def creep_damage_return(effective_trial, c_n, damage_n, G, K, law, damage: Kacha
     k = phi1 * (t1 - t0) * damage.B * sr**chi  # (φ + 1) Δt B ⟨σ_r(σ̃)⟩^χ
     y_n = 1.0 - w_n
 
-    def F(y):
+    def F(y: FloatArray) -> tuple[FloatArray, FloatArray]:
         return y_n**phi1 - y**phi1 - k * y**chi, -phi1 * y**damage.phi - k * chi * y ** (chi - 1.0)
 
     floor = 1.0 - damage.critical
@@ -144,7 +148,8 @@ def creep_damage_return(effective_trial, c_n, damage_n, G, K, law, damage: Kacha
                            f"between t = {t0:g} s and {t1:g} s (first point {points[0]}, effective σ_r = "
                            f"{sr[points[0]]:.4g} Pa)", points)
     y = np.where(ruptured, np.minimum(floor, y_n), y_n)
-    lo, hi = np.full(N, floor), y_n.copy()  # F(lo) > 0 ≥ F(hi) where not ruptured
+    lo: FloatArray = np.full(N, floor)  # F(lo) > 0 ≥ F(hi) where not ruptured (annotated: numpy 2
+    hi: FloatArray = y_n.copy()  # would infer a 1-d shape and refuse the general one of np.where)
     todo = ~ruptured & (k > 0)
     for _ in range(_MAX_ITER):
         value, slope = F(y)

@@ -35,9 +35,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, Protocol, runtime_checkable
+from typing import Any, Protocol, TypeVar, runtime_checkable
 
 import numpy as np
+from numpy.typing import ArrayLike
+
+from flexcreep._typing import FloatArray
 
 from . import tensors
 from .creep import CreepLaw, check_temperature
@@ -55,8 +58,8 @@ class Material(Protocol):
     layout: StressLayout
     n_points: int
 
-    def update(self, strain_total: Any, thermal_strain: Any, t0: float, t1: float,
-               T: Any = None) -> tuple[np.ndarray, np.ndarray]:
+    def update(self, strain_total: ArrayLike, thermal_strain: ArrayLike | None, t0: float, t1: float,
+               T: ArrayLike | None = None) -> tuple[FloatArray, FloatArray]:
         """Trial ``(stress, tangent)`` over ``[t0, t1]`` from the committed state."""
         ...
 
@@ -77,9 +80,9 @@ class PointElasticity:
     ``material.E`` everywhere.  :attr:`G`, :attr:`K` [Pa] are arrays ``(N,)`` or floats.
     """
 
-    def __init__(self, material: IsotropicElastic, n_points: int, modulus: np.ndarray | None = None,
+    def __init__(self, material: IsotropicElastic, n_points: int, modulus: ArrayLike | None = None,
                  name: str = "material") -> None:
-        scale = 1.0
+        scale: float | FloatArray = 1.0
         if modulus is not None:
             modulus = np.asarray(modulus, dtype=np.float64)
             if modulus.shape != (n_points,) or not np.all((modulus > 0) & np.isfinite(modulus)):
@@ -88,32 +91,34 @@ class PointElasticity:
             scale = modulus / material.E
         self.material = material
         self.n_points = n_points
-        self.modulus = material.E if modulus is None else modulus
+        self.modulus: float | FloatArray = material.E if modulus is None else modulus
         """Young's modulus [Pa] per point (or ``material.E``)."""
         self.scale = scale
         """``modulus / material.E`` per point (or 1.0)."""
         self.G = material.shear_modulus * scale
         self.K = material.bulk_modulus * scale
-        self._D: dict[StressLayout, np.ndarray] = {}
-        self._compliance: dict[StressLayout, np.ndarray] = {}
+        self._D: dict[StressLayout, FloatArray] = {}
+        self._compliance: dict[StressLayout, FloatArray] = {}
         self._compliance_scale = np.broadcast_to(1.0 / np.asarray(scale, dtype=np.float64), (n_points,))[:, None]
 
-    def stress(self, strain: np.ndarray, layout: Any) -> np.ndarray:
+    def stress(self, strain: FloatArray, layout: tensors.Model) -> FloatArray:
         """``D(X) strain`` at the points in the element layout of ``layout`` [Pa], ``(N, n)``."""
         layout = stress_layout(layout)
         if layout not in self._D:
             self._D[layout] = self.material.D(layout)
         D = self._D[layout]
-        return (strain @ D.T) * np.broadcast_to(self.scale, (self.n_points,))[:, None]
+        sigma: FloatArray = (strain @ D.T) * np.broadcast_to(self.scale, (self.n_points,))[:, None]
+        return sigma
 
-    def elastic_strain(self, stress: np.ndarray, layout: Any) -> np.ndarray:
+    def elastic_strain(self, stress: FloatArray, layout: tensors.Model) -> FloatArray:
         """``D(X)^-1 stress`` of full-layout stresses (the point update's D, from G and K)."""
         full = stress_layout(layout).full_layout
         if full not in self._compliance:
             m = self.material
             D = tensors.isotropic_D(m.bulk_modulus - 2.0 * m.shear_modulus / 3.0, m.shear_modulus, full)
-            self._compliance[full] = np.linalg.inv(D)
-        return (stress @ self._compliance[full]) * self._compliance_scale
+            self._compliance[full] = np.asarray(np.linalg.inv(D), dtype=np.float64)  # typed float64 (a no-op)
+        eps: FloatArray = (stress @ self._compliance[full]) * self._compliance_scale
+        return eps
 
 
 @dataclass(frozen=True)
@@ -122,18 +127,21 @@ class CreepSnapshot:
     6 or 4 components), equivalent creep strain ``p``, stress (the layout's point
     components), ``eps_zz`` (plane stress only, else ``None``)."""
 
-    creep_strain: np.ndarray
-    p: np.ndarray
-    stress: np.ndarray
-    eps_zz: np.ndarray | None
+    creep_strain: FloatArray
+    p: FloatArray
+    stress: FloatArray
+    eps_zz: FloatArray | None
 
 
-def _is_count(v: Any) -> bool:
+def _is_count(v: object) -> bool:
     """An integer >= 1 (bool excluded)."""
-    return not isinstance(v, bool) and isinstance(v, (int, np.integer)) and v >= 1
+    return bool(not isinstance(v, bool) and isinstance(v, (int, np.integer)) and v >= 1)
 
 
-def _frozen(a: np.ndarray | None) -> np.ndarray | None:
+_OptionalArray = TypeVar("_OptionalArray", bound=FloatArray | None)
+
+
+def _frozen(a: _OptionalArray) -> _OptionalArray:
     if a is not None:
         a.flags.writeable = False
     return a
@@ -199,7 +207,7 @@ class CreepState:
         max_iter: int = 100,
         substep_tol: float | None = None,
         name: str = "creep_state",
-        modulus: np.ndarray | None = None,
+        modulus: ArrayLike | None = None,
     ) -> None:
         self.name = str(name)
         if not isinstance(material, IsotropicElastic):
@@ -258,29 +266,29 @@ class CreepState:
             _frozen(np.zeros(N)) if self._plane_stress else None,
         )
         self._trial: CreepSnapshot | None = None
-        self._trial_tangent: np.ndarray | None = None
+        self._trial_tangent: FloatArray | None = None
         self.last_iterations = 0
         self.last_substeps = 1
-        self._grid: tuple[tuple[float, float], np.ndarray] | None = None  # (step, sub-steps)
+        self._grid: tuple[tuple[float, float], FloatArray] | None = None  # (step, sub-steps)
 
     # ------------------------------------------------------------------ state
     @property
-    def creep_strain(self) -> np.ndarray:
+    def creep_strain(self) -> FloatArray:
         """Committed creep strain (engineering shear), ``(N, 6)`` or ``(N, 4)``."""
         return self._committed.creep_strain
 
     @property
-    def p(self) -> np.ndarray:
+    def p(self) -> FloatArray:
         """Committed equivalent creep strain ``p`` [-], ``(N,)``."""
         return self._committed.p
 
     @property
-    def stress(self) -> np.ndarray:
+    def stress(self) -> FloatArray:
         """Committed stress [Pa] in the layout's point components."""
         return self._committed.stress
 
     @property
-    def eps_zz(self) -> np.ndarray | None:
+    def eps_zz(self) -> FloatArray | None:
         """Committed out-of-plane total strain (plane stress only, else ``None``)."""
         return self._committed.eps_zz
 
@@ -295,7 +303,7 @@ class CreepState:
         return self._trial
 
     @property
-    def elastic_tangent(self) -> np.ndarray:
+    def elastic_tangent(self) -> FloatArray:
         """Elastic ``D`` of the model (6x6, 4x4 or the plane-stress 3x3) at ``material.E``
         [Pa] (a ``modulus`` field scales it point by point)."""
         m = self.material
@@ -338,7 +346,7 @@ class CreepState:
         self._grid = None
 
     # ----------------------------------------------------------------- update
-    def _points_array(self, label: str, v: Any, ncomps: tuple[int, ...]) -> np.ndarray:
+    def _points_array(self, label: str, v: ArrayLike, ncomps: tuple[int, ...]) -> FloatArray:
         a = np.asarray(v, dtype=np.float64)
         N = self.n_points
         out = None
@@ -357,12 +365,12 @@ class CreepState:
 
     def update(
         self,
-        strain_total: Any,
-        thermal_strain: Any,
+        strain_total: ArrayLike,
+        thermal_strain: ArrayLike | None,
         t0: float,
         t1: float,
-        T: Any = None,
-    ) -> tuple[np.ndarray, np.ndarray]:
+        T: ArrayLike | None = None,
+    ) -> tuple[FloatArray, FloatArray]:
         """Trial update over ``[t0, t1]`` from the committed state.
 
         Parameters
@@ -397,6 +405,7 @@ class CreepState:
         eps = self._points_array("strain_total", strain_total, (self._n_in,))
         layout = self.layout
         th_comps = (layout.n, layout.n_full) if self._plane_stress else (self._n_in,)
+        th: FloatArray  # not the 2-d shape numpy 2 would infer from np.zeros
         if thermal_strain is None:
             th = np.zeros((N, layout.n_full))
         else:
@@ -420,7 +429,7 @@ class CreepState:
 
         c = self._committed
         el = self.elasticity
-        common = dict(
+        common: dict[str, Any] = dict(
             G=el.G, K=el.K, inelastic=self._inelastic, T=Tarr, rtol=self.rtol,
             max_iter=self.max_iter, name=self.name, substep_tol=self.substep_tol,
         )
@@ -443,5 +452,6 @@ class CreepState:
             _frozen(res.stress),
             _frozen(res.eps_zz),
         )
+        assert res.tangent is not None  # both returns give the tangent
         self._trial_tangent = _frozen(res.tangent)
         return self._trial.stress, self._trial_tangent

@@ -163,13 +163,17 @@ not return radially and needs its own return on the same material protocol.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
-from typing import Any, NamedTuple, Protocol
+from typing import NamedTuple, Protocol
 
 import numpy as np
+from numpy.typing import ArrayLike
+
+from flexcreep._typing import BoolArray, FloatArray, IndexArray
 
 from . import tensors
-from .creep import CreepLaw
+from .creep import CreepLaw, Times
 from .tensors import StressLayout
 
 __all__ = [
@@ -194,43 +198,44 @@ class ReturnResult(NamedTuple):
     out-of-plane total strain (plane stress only, else ``None``).
     """
 
-    stress: np.ndarray
-    tangent: np.ndarray | None
-    creep_increment: np.ndarray
-    dp: np.ndarray
-    sbar: np.ndarray
+    stress: FloatArray
+    tangent: FloatArray | None
+    creep_increment: FloatArray
+    dp: FloatArray
+    sbar: FloatArray
     iterations: int
-    eps_zz: np.ndarray | None = None
+    eps_zz: FloatArray | None = None
 
 
-def _fmt(v: Any) -> str:
+def _fmt(v: ArrayLike) -> str:
     return np.array2string(np.asarray(v, dtype=float), precision=17, separator=", ")
 
 
-def _first_bad(mask: np.ndarray) -> int:
+def _first_bad(mask: BoolArray) -> int:
     return int(np.flatnonzero(mask)[0])
 
 
 class _TangentParts(NamedTuple):
     """Pieces of ``D_alg = D - a P + b n (x) n`` (``a``, ``b`` over points)."""
 
-    D: np.ndarray
-    P: np.ndarray
-    a: np.ndarray
-    b: np.ndarray
-    n_t: np.ndarray
+    D: FloatArray
+    P: FloatArray
+    a: FloatArray
+    b: FloatArray
+    n_t: FloatArray
 
-    def assemble(self, sel: Any = slice(None)) -> np.ndarray:
+    def assemble(self, sel: slice | BoolArray = slice(None)) -> FloatArray:
         n_t, a, b = self.n_t[sel], self.a[sel], self.b[sel]
-        C = np.multiply(n_t[:, :, None], n_t[:, None, :])
+        C: FloatArray = np.multiply(n_t[:, :, None], n_t[:, None, :])
         C *= b[:, None, None]
         C -= a[:, None, None] * self.P
         C += self.D[sel]
         return C
 
-    def entry(self, i: int, j: int) -> np.ndarray:
+    def entry(self, i: int, j: int) -> FloatArray:
         """One entry ``C_ij`` at every point, without assembling the matrices."""
-        return self.D[:, i, j] - self.a * self.P[i, j] + self.b * self.n_t[:, i] * self.n_t[:, j]
+        C_ij: FloatArray = self.D[:, i, j] - self.a * self.P[i, j] + self.b * self.n_t[:, i] * self.n_t[:, j]
+        return C_ij
 
 
 class _Step(NamedTuple):
@@ -242,9 +247,9 @@ class _Step(NamedTuple):
 
     result: ReturnResult
     parts: _TangentParts
-    phi_s: np.ndarray
-    x_sbar: np.ndarray
-    x_q: np.ndarray
+    phi_s: FloatArray
+    x_sbar: FloatArray
+    x_q: FloatArray
 
 
 class ReturnModel(Protocol):
@@ -259,22 +264,30 @@ class ReturnModel(Protocol):
     The material's equivalent increment is ``dp = k x``.
     """
 
-    k: float
-    """Scale of the material's increment ``dp = k x`` (1 but for dynamic creep)."""
-    rate_dependent: bool
-    """Whether the mechanism acts only over steps of some duration (creep: a step
-    ``t1 = t0`` is elastic and the engine skips it); a yield model acts in any step."""
-    label: str
-    """What the mechanism is, for error messages (e.g. ``"creep law Norton"``)."""
+    @property
+    def k(self) -> float:
+        """Scale of the material's increment ``dp = k x`` (1 but for dynamic creep)."""
+        ...
 
-    def residual(self, x: np.ndarray, sbar_tr: np.ndarray, c: np.ndarray, q_n: np.ndarray,
-                 t0: Any, t1: Any, T: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    @property
+    def rate_dependent(self) -> bool:
+        """Whether the mechanism acts only over steps of some duration (creep: a step
+        ``t1 = t0`` is elastic and the engine skips it); a yield model acts in any step."""
+        ...
+
+    @property
+    def label(self) -> str:
+        """What the mechanism is, for error messages (e.g. ``"creep law Norton"``)."""
+        ...
+
+    def residual(self, x: FloatArray, sbar_tr: FloatArray, c: FloatArray, q_n: FloatArray,
+                 t0: Times, t1: Times, T: FloatArray | None) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         """``(r, dr/dx, dR/d sbar_tr, dR/d p1)``: the residual, its total derivative and
         the partials at fixed ``x`` (consistent tangent, sub-step error)."""
         ...
 
-    def dr_dq0(self, x: np.ndarray, sbar_tr: np.ndarray, c: np.ndarray, q_n: np.ndarray,
-               t0: Any, t1: Any, T: Any) -> np.ndarray:
+    def dr_dq0(self, x: FloatArray, sbar_tr: FloatArray, c: FloatArray, q_n: FloatArray,
+               t0: Times, t1: Times, T: FloatArray | None) -> FloatArray:
         """``dR / d q0`` at the solution: the dependence on the start-of-step ``q_n`` other
         than through ``p1`` (zero but for a law integrating from ``p0``)."""
         ...
@@ -294,35 +307,40 @@ class CreepReturn:
     def label(self) -> str:
         return f"creep law {type(self.law).__name__}"
 
-    def residual(self, x, sbar_tr, c, q_n, t0, t1, T):
+    def residual(self, x: FloatArray, sbar_tr: FloatArray, c: FloatArray, q_n: FloatArray,
+                 t0: Times, t1: Times, T: FloatArray | None) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         phi, ds, dq = self.law.increment(sbar_tr - c * x, q_n + x, t0, t1, T, p0=q_n)
         return x - phi, 1.0 + c * ds - dq, -ds, -dq
 
-    def dr_dq0(self, x, sbar_tr, c, q_n, t0, t1, T):
+    def dr_dq0(self, x: FloatArray, sbar_tr: FloatArray, c: FloatArray, q_n: FloatArray,
+               t0: Times, t1: Times, T: FloatArray | None) -> FloatArray:
         return -self.law.dphi_dp0(sbar_tr - c * x, q_n + x, t0, t1, T, p0=q_n)
 
 
 def _backward_euler(
-    ee: np.ndarray,
-    p_n: np.ndarray,
-    t0: Any,
-    t1: Any,
+    ee: FloatArray,
+    p_n: ArrayLike,
+    t0: Times,
+    t1: Times,
     *,
-    G: float | np.ndarray,
-    K: float | np.ndarray,
+    G: float | FloatArray,
+    K: float | FloatArray,
     inelastic: ReturnModel,
     layout: StressLayout,
-    T: Any,
+    T: ArrayLike | None,
     rtol: float,
     max_iter: int,
     name: str,
-    points: np.ndarray | None = None,
+    points: IndexArray | None = None,
 ) -> _Step:
     """The radial return of one step (module docstring, steps 1--3) in a full ``layout``;
     ``t0``, ``t1`` floats or per-point arrays.  ``points`` are the indices reported in error
     messages."""
     N = ee.shape[0]
-    label = (lambda i: int(i)) if points is None else (lambda i: int(points[i]))
+
+    def label(i: int) -> int:
+        return int(i) if points is None else int(points[i])
+
     p_n = np.broadcast_to(np.asarray(p_n, dtype=np.float64), (N,))
     bad = ~np.all(np.isfinite(ee), axis=1) | ~np.isfinite(p_n)
     if np.any(bad):
@@ -336,7 +354,7 @@ def _backward_euler(
     t1a = np.broadcast_to(np.asarray(t1, dtype=np.float64), (N,))
     scalar_times = np.ndim(t0) == 0 and np.ndim(t1) == 0
 
-    def times(idx):
+    def times(idx: IndexArray) -> tuple[Times, Times]:
         return (t0, t1) if scalar_times else (t0a[idx], t1a[idx])
 
     G, K = (np.broadcast_to(np.asarray(m, dtype=np.float64), (N,)) for m in (G, K))
@@ -361,7 +379,7 @@ def _backward_euler(
     active = np.flatnonzero((sbar_tr > noise) & ((t1a > t0a) | (not inelastic.rate_dependent)))
     if active.size:
 
-        def evaluate(idx: np.ndarray, xv: np.ndarray):
+        def evaluate(idx: IndexArray, xv: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
             Ti = None if Tarr is None else Tarr[idx]
             with np.errstate(all="ignore"):
                 return inelastic.residual(xv, sbar_tr[idx], c3[idx], q_n[idx], *times(idx), Ti)
@@ -378,8 +396,9 @@ def _backward_euler(
         creeping = r < 0.0
         idx = active[creeping]
         r, dr = r[creeping], dr[creeping]
-        xv = np.zeros(idx.size)
-        lo = np.zeros(idx.size)
+        # annotated: numpy 2 would infer 1-d shapes from np.zeros and refuse the general ones below
+        xv: FloatArray = np.zeros(idx.size)
+        lo: FloatArray = np.zeros(idx.size)
         hi = sbar_tr[idx] / c3[idx]
         dx = hi - lo
         dx_old = dx.copy()
@@ -463,16 +482,16 @@ def _backward_euler(
 
 
 def radial_return(
-    strain_e_trial: np.ndarray,
-    p_n: np.ndarray,
+    strain_e_trial: ArrayLike,
+    p_n: ArrayLike,
     t0: float,
     t1: float,
     *,
     G: float,
     K: float,
     law: CreepLaw,
-    model: str = "3d",
-    T: Any = None,
+    model: tensors.Model = "3d",
+    T: ArrayLike | None = None,
     k: float = 1.0,
     rtol: float = 1e-12,
     max_iter: int = 100,
@@ -526,7 +545,7 @@ _MIN_LEVEL = 40
 """Finest sub-step, ``2**-_MIN_LEVEL`` of the step."""
 
 
-def _local_error(step: _Step, sbar_start: np.ndarray, c3: np.ndarray) -> np.ndarray:
+def _local_error(step: _Step, sbar_start: FloatArray, c3: FloatArray) -> FloatArray:
     """Estimated error of a backward-Euler (sub-)step relative to the equivalent stress.
 
     The step holds ``sigma_bar`` at its end value; with ``sigma_bar`` varying linearly from
@@ -538,36 +557,38 @@ def _local_error(step: _Step, sbar_start: np.ndarray, c3: np.ndarray) -> np.ndar
     with np.errstate(all="ignore"):
         scale = np.maximum(sbar_start, sbar_end)
         est = 0.5 * c3 * step.phi_s * np.abs(sbar_end - sbar_start) / scale
-    return np.where(step.result.dp > 0.0, est, 0.0)
+    error: FloatArray = np.where(step.result.dp > 0.0, est, 0.0)
+    return error
 
 
-def _levels(est: np.ndarray, tol: float) -> np.ndarray:
+def _levels(est: FloatArray, tol: float) -> FloatArray:
     """Halvings of a sub-step whose estimate is ``est > tol`` (the estimate is quadratic in
     the sub-step), at least 1; 4 where it is not finite."""
     with np.errstate(all="ignore"):
         m = np.ceil(0.5 * np.log2(est / tol))
-    return np.where(np.isfinite(m), np.maximum(m, 1.0), 4.0)
+    levels: FloatArray = np.where(np.isfinite(m), np.maximum(m, 1.0), 4.0)
+    return levels
 
 
 def substepped_return(
-    mech0: np.ndarray,
-    mech1: np.ndarray,
-    creep_n: np.ndarray,
-    p_n: np.ndarray,
+    mech0: FloatArray,
+    mech1: FloatArray,
+    creep_n: FloatArray,
+    p_n: FloatArray,
     t0: float,
     t1: float,
     *,
     substep_tol: float | None,
-    G: float | np.ndarray,
-    K: float | np.ndarray,
+    G: float | FloatArray,
+    K: float | FloatArray,
     inelastic: ReturnModel,
     layout: StressLayout,
-    T: Any,
+    T: ArrayLike | None,
     rtol: float,
     max_iter: int,
     name: str,
-    sizes: np.ndarray | None = None,
-) -> tuple[ReturnResult, np.ndarray]:
+    sizes: FloatArray | None = None,
+) -> tuple[ReturnResult, FloatArray]:
     """The update of a step with error-controlled sub-steps in a full ``layout``.
 
     ``mech0``/``mech1``: mechanical strain ``eps - eps_th`` at the start/end of the step
@@ -577,11 +598,12 @@ def substepped_return(
     ``sizes``, the same sub-steps are taken again without error control (a fixed grid: the
     update is then smooth in the strain, for a local Newton iteration around it).
     """
-    common = dict(inelastic=inelastic, layout=layout, rtol=rtol, max_iter=max_iter, name=name)
+    step_of = functools.partial(_backward_euler, inelastic=inelastic, layout=layout, rtol=rtol, max_iter=max_iter,
+                                name=name)
     k = inelastic.k
     N, nc = mech1.shape
     G, K = (np.broadcast_to(np.asarray(m, dtype=np.float64), (N,)) for m in (G, K))
-    whole = _backward_euler(mech1 - creep_n, p_n, t0, t1, G=G, K=K, T=T, **common)
+    whole = step_of(mech1 - creep_n, p_n, t0, t1, G=G, K=K, T=T)
     res = whole.result
     C = whole.parts.assemble()
     single = np.ones((N, 1))
@@ -591,7 +613,7 @@ def substepped_return(
     D = whole.parts.D
     sbar0 = tensors.von_mises(np.einsum("pij,pj->pi", D, mech0 - creep_n), layout)
     replay = sizes is not None
-    if replay:
+    if sizes is not None:  # replay
         redo = np.flatnonzero(sizes[:, 1] > 0.0) if sizes.shape[1] > 1 else np.zeros(0, dtype=int)
     else:
         est = _local_error(whole, sbar0, c3)
@@ -609,7 +631,7 @@ def substepped_return(
     ec, p, sb_start = creep_n[redo].copy(), p_n[redo].copy(), sbar0[redo].copy()
     frac = np.zeros(M)
     size = np.ones(M) if replay else 2.0 ** -_levels(est[redo], substep_tol)
-    taken = []  # (points, their sub-step number, size) of every pass
+    taken: list[tuple[IndexArray, IndexArray, FloatArray]] = []  # (points, their sub-step number, size) of every pass
     Tr = None if T is None else np.broadcast_to(np.asarray(T, dtype=np.float64), (N,))[redo]
     eye = np.eye(nc)
     Gr, Kr, c3r = G[redo], K[redo], c3[redo]
@@ -623,13 +645,13 @@ def substepped_return(
     dt = t1 - t0
     while live.size:
         f0 = frac[live]
-        h = np.minimum(sizes[redo[live], accepted[live]] if replay else size[live], 1.0 - f0)
+        h = np.minimum(sizes[redo[live], accepted[live]] if sizes is not None else size[live], 1.0 - f0)
         f1 = f0 + h
         ta = t0 + f0 * dt
         tb = np.where(f1 == 1.0, t1, t0 + f1 * dt)
         e_tr = m0[live] + f1[:, None] * dm[live] - ec[live]
-        step = _backward_euler(e_tr, p[live], ta, tb, G=Gr[live], K=Kr[live], T=None if Tr is None else Tr[live],
-                               points=redo[live], **common)
+        step = step_of(e_tr, p[live], ta, tb, G=Gr[live], K=Kr[live], T=None if Tr is None else Tr[live],
+                       points=redo[live])
         r = step.result
         iterations = max(iterations, r.iterations)
         e = _local_error(step, sb_start[live], c3r[live])
@@ -683,24 +705,24 @@ def substepped_return(
 
 
 def plane_stress_return(
-    strain: np.ndarray,
-    creep_strain_n: np.ndarray,
-    thermal_strain: np.ndarray,
-    p_n: np.ndarray,
+    strain: FloatArray,
+    creep_strain_n: FloatArray,
+    thermal_strain: FloatArray,
+    p_n: FloatArray,
     t0: float,
     t1: float,
     *,
-    G: float | np.ndarray,
-    K: float | np.ndarray,
+    G: float | FloatArray,
+    K: float | FloatArray,
     inelastic: ReturnModel,
-    mech0: np.ndarray | None = None,
+    mech0: FloatArray | None = None,
     substep_tol: float | None = None,
-    sizes: np.ndarray | None = None,
-    T: Any = None,
+    sizes: FloatArray | None = None,
+    T: ArrayLike | None = None,
     rtol: float = 1e-12,
     max_iter: int = 100,
     name: str = "creep",
-) -> tuple[ReturnResult, np.ndarray]:
+) -> tuple[ReturnResult, FloatArray]:
     """Plane-stress update: local Newton on ``eps_zz`` so that ``sigma_zz = 0``.
 
     ``strain`` is the in-plane total strain ``(N, 3)`` = ``(xx, yy, gamma_xy)``;
@@ -745,6 +767,7 @@ def plane_stress_return(
         )
         grid = g if grid is None else grid
         iters = max(iters, res.iterations)
+        assert res.tangent is not None  # substepped_return always returns it
         szz = res.stress[:, 2]
         with np.errstate(all="ignore"):
             dz = szz / res.tangent[:, 2, 2]
@@ -775,16 +798,19 @@ def plane_stress_return(
             f"iterations at point {i} ({idx.size} point(s) unconverged): strain "
             f"{_fmt(strain[i])}, p = {p_n[i]!r}"
         )
+    assert grid is not None  # given, or set by the first iteration
     stress = stress4[:, [0, 1, 3]]
     C = tensors.condense(C4, tensors.INPLANE, np.array([2]))
     return ReturnResult(stress, C, dec, dp, sbar, iters, eps_zz=zfin + thermal_strain[:, 2]), grid
 
 
-def _pointwise_D(lam: np.ndarray, G: np.ndarray, model: StressLayout) -> np.ndarray:
+def _pointwise_D(lam: FloatArray, G: FloatArray, model: StressLayout) -> FloatArray:
     """Isotropic D at every point, (N, n, n), from per-point Lamé parameters (D is linear in
     them); a read-only broadcast view when they are uniform."""
     if lam.size and np.all(lam == lam[0]) and np.all(G == G[0]):
         D = tensors.isotropic_D(lam[0], G[0], model)
-        return np.broadcast_to(D, (lam.size, *D.shape))
-    return (lam[:, None, None] * tensors.isotropic_D(1.0, 0.0, model)
-            + G[:, None, None] * tensors.isotropic_D(0.0, 1.0, model))
+        uniform: FloatArray = np.broadcast_to(D, (lam.size, *D.shape))
+        return uniform
+    pointwise: FloatArray = (lam[:, None, None] * tensors.isotropic_D(1.0, 0.0, model)
+                             + G[:, None, None] * tensors.isotropic_D(0.0, 1.0, model))
+    return pointwise

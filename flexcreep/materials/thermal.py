@@ -21,19 +21,24 @@ extrapolate: a temperature outside them raises an error naming the table and its
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
+import sympy
+from numpy.typing import ArrayLike
 
+from flexcreep._typing import FloatArray
 from flexcreep.expressions import array_function, finite_values, parse, symbol
-from flexcreep.materials.tensors import stress_layout
+from flexcreep.materials.tensors import Model, stress_layout
 
 KINDS = ("uniform", "linear", "expression", "samples")
 _MIN_ROWS = 2  # a table needs at least this many (T, value) rows
 _VARIABLES = ("x", "y", "z", "t")
 
 
-def normal_eigenstrain(model, nu: float, value: np.ndarray) -> np.ndarray:
+def normal_eigenstrain(model: Model, nu: float, value: ArrayLike) -> FloatArray:
     """Voigt eigenstrain (N, ncomp) of an isotropic normal strain ``value`` (N,) in the element
     layout of ``model`` (a :class:`~flexcreep.materials.tensors.StressLayout` or its name)."""
     return stress_layout(model).normal_eigenstrain(nu, value)
@@ -52,12 +57,13 @@ class TemperatureField:
     reference: float = 293.15
     gradient: tuple[float, float, float] = (0.0, 0.0, 0.0)
     expression: str | None = None
-    samples: tuple[tuple[np.ndarray, np.ndarray], ...] | None = field(default=None, compare=False, repr=False)
+    samples: tuple[tuple[ArrayLike, ArrayLike], ...] | None = field(default=None, compare=False, repr=False)
     times: tuple[float, ...] = ()
     name: str = "temperature"
-    _compiled: object = field(default=None, compare=False, repr=False)
+    # (sympy expression, numpy function) of kind "expression", T(X, t) of kind "samples"
+    _compiled: Any = field(default=None, compare=False, repr=False)
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         if self.kind not in KINDS:
             raise ValueError(f"{self.name}.kind = {self.kind!r} is not allowed: need {', '.join(KINDS)}")
         for key in ("value", "reference"):
@@ -73,28 +79,34 @@ class TemperatureField:
     def steady(self) -> bool:
         """True when T does not depend on time."""
         if self.kind == "samples":
-            return len(self.samples) == 1
+            return self.samples is not None and len(self.samples) == 1
         if self.kind != "expression":
             return True
         return symbol("t") not in self._compiled[0].free_symbols
 
-    def __call__(self, X: np.ndarray, t: float = 0.0) -> np.ndarray:
+    def __call__(self, X: ArrayLike, t: float = 0.0) -> FloatArray:
         """T at points X (N, d) and time t."""
         X = np.atleast_2d(X)
+        T: FloatArray
         if self.kind == "uniform":
-            return np.full(X.shape[0], self.value)
+            T = np.full(X.shape[0], self.value)
+            return T
         if self.kind == "linear":
-            return self.value + X @ np.asarray(self.gradient[: X.shape[1]])
+            T = self.value + X @ np.asarray(self.gradient[: X.shape[1]])
+            return T
         if self.kind == "samples":
-            return self._compiled(X, t)
+            T = self._compiled(X, t)
+            return T
         _, fn = self._compiled
         coords = [X[:, i] if i < X.shape[1] else np.zeros(X.shape[0]) for i in range(3)]
         with np.errstate(all="ignore"):
-            T = np.broadcast_to(np.asarray(fn(*coords, t), dtype=float), (X.shape[0],)).copy()
+            T = np.broadcast_to(np.asarray(fn(*coords, t), dtype=np.float64), (X.shape[0],)).copy()
+        assert self.expression is not None  # parsed in __post_init__
         return finite_values(T, f"{self.name}.expression", self.expression, f"t = {t:g} s")
 
 
-def _series(samples, times, name):
+def _series(samples: Sequence[tuple[ArrayLike, ArrayLike]] | None, times: Sequence[float],
+            name: str) -> Callable[[FloatArray, float], FloatArray]:
     """T(X, t) of samples at times: each sample interpolated in space (:func:`_sampled`), and
     linearly in time between the two that bracket t; no extrapolation in time."""
     if samples is None or len(samples) == 0:
@@ -102,23 +114,24 @@ def _series(samples, times, name):
     fields = [_sampled(s, f"{name}.samples[{i}]") for i, s in enumerate(samples)]
     if len(fields) == 1 and len(times) <= 1:
         return lambda X, t: fields[0](X)
-    times = np.asarray(times, dtype=float)
-    if times.shape != (len(fields),) or not np.all(np.isfinite(times)) or np.any(np.diff(times) <= 0):
-        raise ValueError(f"{name}.times = {times.tolist()} is not allowed: need {len(fields)} finite, "
+    at = np.asarray(times, dtype=np.float64)
+    if at.shape != (len(fields),) or not np.all(np.isfinite(at)) or np.any(np.diff(at) <= 0):
+        raise ValueError(f"{name}.times = {at.tolist()} is not allowed: need {len(fields)} finite, "
                          "strictly increasing times, one per sample")
 
-    def evaluate(X, t):
-        if not times[0] <= t <= times[-1]:
+    def evaluate(X: FloatArray, t: float) -> FloatArray:
+        if not at[0] <= t <= at[-1]:
             raise ValueError(f"{name}: t = {t!r} s is outside the samples' times "
-                             f"{times[0]:g}..{times[-1]:g} s (no extrapolation in time)")
-        i = min(int(np.searchsorted(times, t, side="right")) - 1, len(times) - 2)
-        w = (t - times[i]) / (times[i + 1] - times[i])
-        return (1.0 - w) * fields[i](X) + w * fields[i + 1](X)
+                             f"{at[0]:g}..{at[-1]:g} s (no extrapolation in time)")
+        i = min(int(np.searchsorted(at, t, side="right")) - 1, len(at) - 2)
+        w = (t - at[i]) / (at[i + 1] - at[i])
+        T: FloatArray = (1.0 - w) * fields[i](X) + w * fields[i + 1](X)
+        return T
 
     return evaluate
 
 
-def _sampled(samples, field_name):
+def _sampled(samples: tuple[ArrayLike, ArrayLike] | None, field_name: str) -> Callable[[FloatArray], FloatArray]:
     """Piecewise-linear interpolation of point samples (points (N, 3), values (N,)) in the
     dimensions they span; nearest sample outside their hull."""
     from scipy.interpolate import LinearNDInterpolator, NearestNDInterpolator
@@ -132,9 +145,9 @@ def _sampled(samples, field_name):
     linear = LinearNDInterpolator(points[:, dims], values)
     nearest = NearestNDInterpolator(points[:, dims], values)
 
-    def evaluate(X):
+    def evaluate(X: FloatArray) -> FloatArray:
         Xd = np.column_stack([X[:, i] if i < X.shape[1] else np.zeros(len(X)) for i in dims])
-        T = linear(Xd)
+        T: FloatArray = linear(Xd)
         outside = np.isnan(T)
         T[outside] = nearest(Xd[outside])
         return T
@@ -142,7 +155,7 @@ def _sampled(samples, field_name):
     return evaluate
 
 
-def _compile(text, field_name):
+def _compile(text: object, field_name: str) -> tuple[sympy.Expr, Callable[..., FloatArray]]:
     expr = parse(text, field_name, _VARIABLES)
     return expr, array_function(expr, _VARIABLES)
 
@@ -163,21 +176,21 @@ class PropertyTable:
     name: str = "table"
     positive: bool = True
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         allowed = table_rule(self.rows, self.positive)
         if allowed:
             raise ValueError(f"{self.name} = {self.rows!r} is not allowed: need {allowed}")
         object.__setattr__(self, "rows", tuple((float(T), float(v)) for T, v in self.rows))
 
     @property
-    def temperatures(self) -> np.ndarray:
+    def temperatures(self) -> FloatArray:
         return np.array([T for T, _ in self.rows])
 
     @property
-    def values(self) -> np.ndarray:
+    def values(self) -> FloatArray:
         return np.array([v for _, v in self.rows])
 
-    def check(self, T) -> np.ndarray:
+    def check(self, T: ArrayLike) -> FloatArray:
         """T as an array, if every value lies within the table."""
         T = np.asarray(T, dtype=float)
         lo, hi = self.rows[0][0], self.rows[-1][0]
@@ -189,24 +202,25 @@ class PropertyTable:
                                         f"{worst:g} K (tables are not extrapolated: extend the table)")
         return T
 
-    def __call__(self, T) -> np.ndarray:
+    def __call__(self, T: ArrayLike) -> FloatArray:
         return np.interp(self.check(T), self.temperatures, self.values)
 
-    def integral(self, lower: float, T) -> np.ndarray:
+    def integral(self, lower: float, T: ArrayLike) -> FloatArray:
         """∫_lower^T f(θ) dθ, exact for the piecewise-linear f (trapezoids up to each row,
         then the partial interval)."""
         Ts, fs = self.temperatures, self.values
         cumulative = np.concatenate([[0.0], np.cumsum(0.5 * (fs[1:] + fs[:-1]) * np.diff(Ts))])
 
-        def primitive(x):
+        def primitive(x: ArrayLike) -> FloatArray:
             x = self.check(x)
             i = np.clip(np.searchsorted(Ts, x, side="right") - 1, 0, len(Ts) - 2)
-            return cumulative[i] + 0.5 * (fs[i] + self(x)) * (x - Ts[i])
+            F: FloatArray = cumulative[i] + 0.5 * (fs[i] + self(x)) * (x - Ts[i])
+            return F
 
         return primitive(T) - primitive(lower)
 
 
-def table_rule(rows, positive: bool = True) -> str | None:
+def table_rule(rows: object, positive: bool = True) -> str | None:
     """What a property table must be, or None if ``rows`` is one (the scene's check too)."""
     need = (f"at least {_MIN_ROWS} rows [T, value] of finite numbers with temperatures > 0 K, "
             f"strictly increasing, and values {'> 0' if positive else '>= 0'}")
@@ -222,7 +236,8 @@ def table_rule(rows, positive: bool = True) -> str | None:
     return None
 
 
-def thermal_strain(T, reference: float, alpha: float, alpha_table: PropertyTable | None = None) -> np.ndarray:
+def thermal_strain(T: ArrayLike, reference: float, alpha: float,
+                   alpha_table: PropertyTable | None = None) -> FloatArray:
     """The normal thermal strain ε_th at temperatures T [K]: α (T − T_ref) for a constant α,
     or ∫_{T_ref}^{T} α(θ) dθ for a table of the instantaneous coefficient (docs/theory.md)."""
     if alpha_table is None:
