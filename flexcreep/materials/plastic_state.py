@@ -46,7 +46,7 @@ class PlasticState:
         self.backstress = np.zeros((n_points, full))
         self._strain = np.zeros((n_points, self._n_in))  # mechanical strain of the committed state
         self.trial: ReturnResult | None = None
-        self._trial_strain = None
+        self._trial_strain: np.ndarray | None = None
 
     def update(self, strain, eigenstrain=None, t0: float = 0.0, t1: float = 0.0, T=None):
         """Trial (stress, tangent) in the element layout at total strain ``strain`` (N, n)
@@ -76,6 +76,7 @@ class PlasticState:
         if self.trial is None:
             raise RuntimeError("plastic state: commit() without a trial update")
         r = self.trial
+        assert self._trial_strain is not None  # set with the trial
         self.stress, self.p, self.backstress, self._strain = r.stress, r.p, r.backstress, self._trial_strain
         self.trial = None
 
