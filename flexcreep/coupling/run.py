@@ -2,7 +2,7 @@
 
 Every rank holds the same reduced arrays (the fem layer sums them over the
 communicator), so the time loop runs identically on each rank; rank 0 writes the
-history files and all ranks write the XDMF collectively.
+history files and the XDMF (from fields gathered to it).
 """
 
 from __future__ import annotations

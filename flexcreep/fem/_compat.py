@@ -106,21 +106,14 @@ def component_dirichlet(V, component: int, dim: int, entities=None, marker=None)
     return dolfinx.fem.dirichletbc(zero, dofs, sub)
 
 
-def cell_space(mesh):
-    """Piecewise-constant scalars (one value per cell), e.g. for XDMF cell fields."""
-    if hasattr(dolfinx.fem, "functionspace"):
-        return dolfinx.fem.functionspace(mesh, ("DG", 0))
-    return dolfinx.fem.FunctionSpace(mesh, ("DG", 0))
-
-
-def cell_dofs(V, cells):
-    """The (single) dof of each given cell in a DG0 space."""
+def dofmap_table(V):
+    """The dofs (blocks, for a vector space) of each local cell: (cells, dofs per cell)."""
     import numpy as np
 
     dofmap = V.dofmap.list
     if hasattr(dofmap, "array"):  # AdjacencyList (0.5)
-        return dofmap.array.reshape(-1, 1)[cells, 0]
-    return np.asarray(dofmap)[cells, 0]
+        return dofmap.array.reshape(dofmap.num_nodes, -1)
+    return np.asarray(dofmap)
 
 
 def quadrature_space(mesh, degree: int, shape: tuple[int, ...]):

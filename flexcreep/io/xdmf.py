@@ -1,49 +1,67 @@
-"""XDMF time series of a body for ParaView.
+"""XDMF time series of a body for ParaView and meshio: per output time ONE grid with every field.
 
-Two P1 vector fields per output time on the (linear) mesh of the body:
-``displacement`` (u in the body frame) and ``motion`` (r − X = A (X + u) − X in the
-inertial frame), plus scalar cell fields (DG0: cell means of quadrature-point values,
-such as ``von_mises`` and ``temperature``). In ParaView, *Warp By Vector* with ``motion``
-shows the link swinging; with ``displacement`` (scaled up) its deformation. Both dolfinx
-versions write exactly these (P1 vectors and DG0 scalars are the fields whose XDMF form
-0.5 and 0.9 agree on).
+The grid is the body's (linear) mesh: the vertices of the P1 vector space and its cells.
+Point fields: ``displacement`` (u in the body frame, P2 interpolated to the vertices) and
+``motion`` (r − X = A (X + u) + R − X in the inertial frame), both with three components
+(z = 0 in 2-D, as ParaView's filters expect). Cell fields: cell means of quadrature-point
+values (``von_mises``, ``temperature``, ``creep_strain``, ...). In ParaView the file opens
+as one unstructured grid per step: *Warp By Vector* with ``motion`` shows the link swinging,
+coloured by any of the cell fields.
+
+Layout: ``BODY.xdmf`` holds one temporal collection of uniform grids; every grid points at
+the same ``/mesh/geometry`` and ``/mesh/topology`` of ``BODY.h5`` and at its own
+``/step<k>/<field>`` arrays. Rank 0 writes both files from fields gathered over the
+communicator (points in the global numbering of the P1 space, cells in rank order), so a
+run on any number of ranks writes one file with the same content. The XML is complete after
+every step: a run that stops early leaves a readable file.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
+from xml.sax.saxutils import escape, quoteattr
 
 import numpy as np
 from dolfinx import fem
-from dolfinx.io import XDMFFile
 
 from flexcreep.fem import _compat
 from flexcreep.fem.body import FlexibleBody
+
+_TOPOLOGY = {(2, 3): "Triangle", (3, 4): "Tetrahedron"}  # (cell dimension, vertices) -> XDMF type
+_TAIL = "</Grid>\n</Domain>\n</Xdmf>\n"
 
 
 class BodyXDMF:
     """Context manager writing one body's fields at chosen times (collective)."""
 
     def __init__(self, body: FlexibleBody, path: Path, bridge=None, cell_fields=()):
-        """``cell_fields``: names of per-point scalar fields (written as DG0 cell means
+        """``cell_fields``: names of per-point scalar fields (written as cell means
         through the quadrature ``bridge``, e.g. von Mises stress, temperature)."""
         self.body = body
         self.bridge = bridge
+        self.cell_fields = tuple(cell_fields)
         self.path = Path(path)
-        self._file = XDMFFile(body.comm, str(self.path), "w")
-        self._file.write_mesh(body.mesh)
+        self.comm = body.comm
         V1 = _compat.vector_space(body.mesh, 1)
-        d = body.dim
         self._u = fem.Function(body.V)
-        self._u1 = fem.Function(V1, name="displacement")
-        self._r1 = fem.Function(V1, name="motion")
-        self._X = V1.tabulate_dof_coordinates()[:, :d]  # one row per block (node)
-        if cell_fields:
-            V0 = _compat.cell_space(body.mesh)
-            self._cell = {name: fem.Function(V0, name=name) for name in cell_fields}
-            self._cell_dofs = _compat.cell_dofs(V0, bridge.cells)
-        else:
-            self._cell = {}
+        self._u1 = fem.Function(V1)
+        index_map = V1.dofmap.index_map
+        self._owned = index_map.size_local
+        tdim = body.mesh.topology.dim
+        vertices = _compat.dofmap_table(V1)[: body.mesh.topology.index_map(tdim).size_local]
+        topology = _TOPOLOGY.get((tdim, vertices.shape[1]))
+        if topology is None:
+            raise ValueError(f"{body.name}: XDMF output supports linear triangles and tetrahedra, "
+                             f"not cells of dimension {tdim} with {vertices.shape[1]} vertices")
+        self._X = V1.tabulate_dof_coordinates()[: self._owned, : body.dim]
+        points = self._gather(V1.tabulate_dof_coordinates()[: self._owned])
+        cells = self._gather(index_map.local_to_global(vertices.ravel()).reshape(vertices.shape))
+        self._series = _Series(self.path, body.name, points, cells, topology) if self.comm.rank == 0 else None
+
+    def _gather(self, array: np.ndarray) -> np.ndarray | None:
+        """The rows of every rank, in rank order, on rank 0 (None elsewhere)."""
+        parts = self.comm.gather(np.ascontiguousarray(array), root=0)
+        return np.concatenate(parts) if parts is not None else None
 
     def write(self, t: float, eta: np.ndarray, rotation: np.ndarray, point_fields=None, origin=None) -> None:
         """Fields at time t for a body frame at ``origin`` (default: the inertial origin)
@@ -51,19 +69,20 @@ class BodyXDMF:
         d = self.body.dim
         self.body.displacement(eta, self._u)
         self._u1.interpolate(self._u)
-        u = self._u1.x.array.reshape(-1, d)
-        w = self._X + u
+        u = self._u1.x.array.reshape(-1, d)[: self._owned]
         shift = np.zeros(d) if origin is None else np.asarray(origin)[:d]
-        self._r1.x.array[:] = (w @ rotation[:d, :d].T + shift - self._X).ravel()
-        self._file.write_function(self._u1, t)
-        self._file.write_function(self._r1, t)
-        for name, function in self._cell.items():
-            function.x.array[self._cell_dofs] = self.bridge.cell_average(point_fields[name])
-            function.x.scatter_forward()
-            self._file.write_function(function, t)
+        motion = (self._X + u) @ rotation[:d, :d].T + shift - self._X
+        nodes = {"displacement": _three(u), "motion": _three(motion)}
+        cells = {name: self.bridge.cell_average(point_fields[name]) for name in self.cell_fields}
+        nodes = {name: self._gather(values) for name, values in nodes.items()}
+        cells = {name: self._gather(values) for name, values in cells.items()}
+        if self._series is not None:
+            self._series.append(t, nodes, cells)
 
     def close(self) -> None:
-        self._file.close()
+        if self._series is not None:
+            self._series.close()
+        self.comm.barrier()
 
     def __enter__(self):
         return self
@@ -71,3 +90,58 @@ class BodyXDMF:
     def __exit__(self, *exc):
         self.close()
         return False
+
+
+def _three(vectors: np.ndarray) -> np.ndarray:
+    """(n, d) → (n, 3), zero-padded."""
+    return np.pad(vectors, ((0, 0), (0, 3 - vectors.shape[1])))
+
+
+class _Series:
+    """The two files of a time series on one mesh (one process)."""
+
+    def __init__(self, path: Path, name: str, points: np.ndarray, cells: np.ndarray, topology: str):
+        import h5py
+
+        self.h5_name = path.with_suffix(".h5").name
+        self._h5 = h5py.File(path.with_suffix(".h5"), "w")
+        self._h5["/mesh/geometry"] = points
+        self._h5["/mesh/topology"] = cells
+        self._mesh = (f'<Topology TopologyType="{topology}" NumberOfElements="{len(cells)}">'
+                      f"{self._item('/mesh/topology')}</Topology>\n"
+                      f'<Geometry GeometryType="XYZ">{self._item("/mesh/geometry")}</Geometry>\n')
+        self.name = quoteattr(name)
+        self.steps = 0
+        self._xml = open(path, "w")  # kept open for the run: closed in close()
+        self._xml.write('<?xml version="1.0"?>\n<Xdmf Version="3.0">\n<Domain>\n'
+                        f'<Grid Name={self.name} GridType="Collection" CollectionType="Temporal">\n')
+        self._end = self._xml.tell()
+        self._xml.write(_TAIL)
+
+    def _item(self, dataset: str) -> str:
+        data = self._h5[dataset]
+        kind = "Float" if data.dtype.kind == "f" else "Int"
+        return (f'<DataItem DataType="{kind}" Precision="{data.dtype.itemsize}" Format="HDF" '
+                f'Dimensions="{" ".join(map(str, data.shape))}">{escape(self.h5_name)}:{dataset}</DataItem>')
+
+    def append(self, t: float, nodes: dict[str, np.ndarray], cells: dict[str, np.ndarray]) -> None:
+        attributes = []
+        for center, fields in (("Node", nodes), ("Cell", cells)):
+            for field, values in fields.items():
+                dataset = f"/step{self.steps}/{field}"
+                self._h5[dataset] = values
+                kind = "Vector" if values.ndim == 2 else "Scalar"
+                attributes.append(f'<Attribute Name={quoteattr(field)} AttributeType="{kind}" Center="{center}">'
+                                  f"{self._item(dataset)}</Attribute>\n")
+        self._h5.flush()
+        self.steps += 1
+        self._xml.seek(self._end)
+        self._xml.write(f'<Grid Name={self.name} GridType="Uniform">\n<Time Value="{float(t)!r}"/>\n{self._mesh}'
+                        + "".join(attributes) + "</Grid>\n")
+        self._end = self._xml.tell()
+        self._xml.write(_TAIL)
+        self._xml.flush()
+
+    def close(self) -> None:
+        self._xml.close()
+        self._h5.close()
