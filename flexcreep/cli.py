@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from flexcreep.io.console import outputs_line, quiet_form_compiler
 from flexcreep.scene import schema
 
 
@@ -24,11 +25,14 @@ def _parser() -> argparse.ArgumentParser:
         sp.add_argument("scene", nargs="?", help="scene TOML (default: the paper's arm)")
         sp.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                         help="override a scene field (repeatable)")
+        sp.add_argument("--debug", action="store_true",
+                        help="log everything (the form compiler's builds too) to flexcreep.log in the output "
+                             "folder (run) or the working directory")
 
     run = sub.add_parser("run", help="run a scene and write outputs")
     scene_args(run)
     run.add_argument("--out", default=None, help="output folder (default: out/<scene name>)")
-    run.add_argument("--quiet", action="store_true", help="no progress lines")
+    run.add_argument("--quiet", action="store_true", help="no progress line")
     modes = sub.add_parser("modes", help="natural frequencies of each body's clamped modes")
     scene_args(modes)
     modes.add_argument("--json", action="store_true", help="print JSON")
@@ -65,6 +69,8 @@ def main(argv: list[str] | None = None) -> int:
     except schema.SceneError as err:
         say(f"flexcreep: invalid scene: {err}", file=sys.stderr)
         return 2
+    out = Path(args.out) if args.command == "run" and args.out else Path("out") / scene["name"]
+    quiet_form_compiler(_log_file(out if args.command == "run" else Path.cwd(), comm.rank) if args.debug else None)
     from flexcreep.scene.builder import build
 
     plan = build(scene)
@@ -103,7 +109,6 @@ def main(argv: list[str] | None = None) -> int:
                 say(f"  spin {point['omega_rad_s']:g} rad/s: "
                     + ", ".join(f"{f:.4f}" for f in point["frequencies_hz"]) + f" Hz{rates}")
         return 0
-    out = Path(args.out) if args.out else Path("out") / scene["name"]
     try:
         summary = runner.run(plan, out, comm, progress=not args.quiet)
     except runner.RunFailed as err:
@@ -111,8 +116,15 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     wall = summary["wall_seconds"]
     say(f"{scene['name']}: {summary['steps']} steps to t = {summary['t_final']:.4g} s in "
-        f"{wall['total']:.2f} s ({summary['microseconds_per_step']:.0f} µs/step); outputs in {out}")
+        f"{wall['total']:.2f} s ({summary['microseconds_per_step']:.0f} µs/step)")
+    say(outputs_line(out))
     return 0
+
+
+def _log_file(folder: Path, rank: int) -> Path:
+    """flexcreep.log in ``folder`` (created) for rank 0, flexcreep.rank<r>.log for the others."""
+    folder.mkdir(parents=True, exist_ok=True)
+    return folder / ("flexcreep.log" if rank == 0 else f"flexcreep.rank{rank}.log")
 
 
 if __name__ == "__main__":

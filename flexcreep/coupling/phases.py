@@ -12,7 +12,6 @@ further with the dynamics (coupling.dynamic_creep).
 
 from __future__ import annotations
 
-import sys
 from dataclasses import dataclass
 
 import numpy as np
@@ -21,6 +20,7 @@ from petsc4py import PETSc
 
 from flexcreep.coupling.eigenstrains import equivalent_stress
 from flexcreep.fem.nodal import NewtonFailure, NodalStatics, on_every_rank
+from flexcreep.io.console import Progress
 from flexcreep.io.probes import ProbeSeries
 from flexcreep.materials.return_mapping import CreepState
 from flexcreep.materials.tensors import INPLANE
@@ -87,8 +87,7 @@ def creep_phase(body, bridge, eigen, plan, phase, external, bcs=None, progress: 
     state.commit()
     record(0.0, 0.0)
     t, dt, steps, rejected = 0.0, phase.first_step, 0, 0
-    report = phase.duration / 10
-    next_report = report
+    bar = Progress(f"{plan.name} creep phase", phase.duration, progress and comm.rank == 0)
     try:
         while t < phase.duration * (1 - 1e-12):
             dt = min(dt, phase.duration - t)
@@ -110,17 +109,16 @@ def creep_phase(body, bridge, eigen, plan, phase, external, bcs=None, progress: 
             t += dt
             steps += 1
             record(t, dt)
+            bar.update(t, dt)
             if steps >= phase.max_steps and t < phase.duration * (1 - 1e-12):
                 raise CreepPhaseFailed(f"{plan.name}: creep_phase.max_steps = {phase.max_steps} reached at "
                                        f"t = {t:.6g} s of {phase.duration:g} s")
             dt *= min(2.0, 0.8 * phase.max_increment / max(increment, 1e-300))
-            if progress and comm.rank == 0 and t >= next_report:
-                print(f"[flexcreep] creep phase: t = {t:.4g} s ({100 * t / phase.duration:.0f}%), "
-                      f"{steps} steps", file=sys.stderr, flush=True)
-                next_report += report
     except CreepPhaseFailed as err:
         err.history = history
         raise
+    finally:
+        bar.close()
     return CreepResult(fe_eigenstrain(state.creep_strain, model, material.nu), state.stress.copy(), statics, state,
                        history, steps, rejected, t)
 

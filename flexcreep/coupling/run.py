@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import json
 import resource
-import sys
 import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -24,6 +23,7 @@ from flexcreep.fem._compat import DOLFINX_VERSION
 from flexcreep.fem.body import BodyModel, FlexibleBody
 from flexcreep.fem.mesh import LinkGeometry, MeshSpec, link_mesh, msh_path
 from flexcreep.fem.quadrature import QuadratureBridge
+from flexcreep.io.console import Progress
 from flexcreep.io.probes import ProbeSeries
 from flexcreep.io.xdmf import BodyXDMF
 from flexcreep.materials.creep import CreepLaw
@@ -258,7 +258,7 @@ def _time_loop(plan, integrator, system, state, record, write, timer, progress, 
     updates what follows each accepted step (dynamic creep) before the step counts."""
     n_steps = int(round(plan.t_end / plan.dt))
     steps_done, error = 0, None
-    report_every = max(1, n_steps // 10)
+    bar = Progress(plan.name, plan.t_end, progress and comm.rank == 0)
     try:
         record(state)
         if write:
@@ -273,11 +273,11 @@ def _time_loop(plan, integrator, system, state, record, write, timer, progress, 
                 if write and i % plan.output_every == 0:
                     with timer.phase("output"):
                         write(state)
-                if progress and comm.rank == 0 and i % report_every == 0:
-                    print(f"[flexcreep] {plan.name}: t = {state.t:.4g} s ({100 * i // n_steps}%)",
-                          file=sys.stderr, flush=True)
+                bar.update(state.t, plan.dt, integrator.iterations)
     except (RuntimeError, ArithmeticError, np.linalg.LinAlgError) as err:
         error = f"{type(err).__name__}: {err}"
+    finally:
+        bar.close()
     return state, steps_done, error
 
 

@@ -58,6 +58,7 @@ class GeneralizedAlpha:
         self.beta = 0.25 * (1 - self.alpha_m + self.alpha_f) ** 2
         self.rtol = rtol
         self.max_iterations = max_iterations
+        self.iterations = 0  # Newton corrections of the last solve
 
     def initial_state(self, system: SecondOrderSystem, t: float, q: np.ndarray, v: np.ndarray) -> State:
         """Consistent initial acceleration: solve R(t, q, v, q̈) = 0 for q̈."""
@@ -98,7 +99,7 @@ class GeneralizedAlpha:
         the steps that do not need it."""
         tolerance, exact, exact_at = None, None, None
         best_norm, best, R_best, delta, step = math.inf, qdd.copy(), None, None, 1.0
-        for _ in range(self.max_iterations):
+        for iteration in range(self.max_iterations):
             q, v = states(qdd)
             R, Mq, Cv, Kq = system.residual(t, q, v, qdd)
             norm = math.sqrt(R @ R)
@@ -107,6 +108,7 @@ class GeneralizedAlpha:
                     raise FloatingPointError(f"t = {t:g}: the residual is not finite (NaN/inf in the equations)")
                 tolerance = self.rtol * (norm + _norm(Mq @ qdd) + _norm(Cv @ v) + _norm(Kq @ q)) + 1e-300
             if norm <= tolerance:
+                self.iterations = iteration
                 return qdd
             accepted = norm < best_norm
             if accepted:
@@ -123,6 +125,7 @@ class GeneralizedAlpha:
             qdd = best - step * delta
             if _norm(step * delta) <= 1e-13 * _norm(qdd):
                 if accepted:
+                    self.iterations = iteration + 1
                     return qdd  # the correction no longer changes q̈: |R| is at round-off
                 break  # backtracked to nothing: no decrease possible
         raise NewtonDivergence(

@@ -116,6 +116,24 @@ def test_inexact_jacobian_falls_back_to_the_difference_jacobian():
     assert abs(wrong.v[0] - exact.v[0]) <= 1e-8 * abs(exact.v[0])
 
 
+def test_newton_iterations_are_counted():
+    """A linear oscillator's residual is linear in q̈ and its iteration matrix exact: every
+    step takes exactly one Newton correction. The stiff Duffing oscillator (cubic) takes
+    more, and at most the iteration limit."""
+    osc, ga = Oscillator(F=3.0, Omega=2.0), GeneralizedAlpha(0.5, 0.01)
+    s = ga.initial_state(osc, 0.0, np.array([1.0]), np.array([0.0]))
+    for _ in range(20):
+        s = ga.step(osc, s)
+        assert ga.iterations == 1
+    duffing, ga = Duffing(1.0), GeneralizedAlpha(0.5, 0.01)
+    s = ga.initial_state(duffing, 0.0, np.array([1.0]), np.array([0.0]))
+    counts = []
+    for _ in range(20):
+        s = ga.step(duffing, s)
+        counts.append(ga.iterations)
+    assert 1 < max(counts) <= ga.max_iterations
+
+
 def test_newton_divergence_raises_and_names_time():
     """No real root (R = q̈² + 1 once t > 0.05): NewtonDivergence names the time."""
 
