@@ -24,6 +24,7 @@ from flexcreep.fem.body import BodyModel, FlexibleBody
 from flexcreep.fem.mesh import LinkGeometry, MeshSpec, link_mesh, msh_path
 from flexcreep.fem.quadrature import QuadratureBridge
 from flexcreep.io.console import Progress
+from flexcreep.io.pictures import peak_pictures
 from flexcreep.io.probes import ProbeSeries
 from flexcreep.io.xdmf import BodyXDMF
 from flexcreep.materials.creep import CreepLaw
@@ -304,15 +305,17 @@ def _summary(plan, comm, timer, t_start, state, steps_done, error, series, bodie
 
 
 def _finish(out, plan, summary, series, comm, title) -> dict:
-    """Write probes.csv, summary.json and the plot (rank 0); raise RunFailed after a failure.
+    """Write probes.csv, summary.json, the plot and the pictures (rank 0); raise RunFailed after a failure.
     Every rank returns once the files are written (so any rank may read them)."""
     if comm.rank == 0:
         series.write_csv(out / "probes.csv")
-        (out / "summary.json").write_text(json.dumps(summary, indent=2))
         if plan.plots:
             from flexcreep.io.plots import plot_probes
 
             plot_probes(series, out / "probes.png", title)
+            summary["pictures"] = (peak_pictures(out, [b.name for b in plan.bodies]) if plan.xdmf else
+                                   {"skipped": "output.xdmf = false (the pictures are drawn from the XDMF)"})
+        (out / "summary.json").write_text(json.dumps(summary, indent=2))
     comm.barrier()
     if summary["error"] is not None:
         raise RunFailed(f"{plan.name}: {summary['error']}; outputs up to t = {summary['t_final']:g} s are in {out}")

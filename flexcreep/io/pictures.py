@@ -1,0 +1,140 @@
+"""Pictures of the bodies from a run's XDMF (pyvista, offscreen): each body deformed at the
+output time of its largest deflection, coloured by its cell fields.
+
+vtk draws in a Python process of its own (``python -m flexcreep.io.pictures OUT BODY...``),
+which imports neither dolfinx nor MPI: dolfinx 0.5 leaves ``sys.setdlopenflags`` at
+RTLD_GLOBAL, and vtk's wheels loaded after it bind to the C++ library symbols of Debian's
+stack and abort (std::bad_alloc in the scalar bar). A process of its own also means that a
+missing pyvista or a failing renderer costs the run its pictures, never its results.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+
+TITLES = {"von_mises": "von Mises [Pa]", "temperature": "T [K]", "creep_strain": "creep strain p",
+          "displacement": "|u| [m]"}
+
+
+def pyvista_missing() -> str | None:
+    """Why pictures cannot be drawn here, or None."""
+    try:
+        import pyvista  # noqa: F401
+    except ImportError as err:
+        return f"pyvista cannot be imported ({err}): install the 'viz' extra (pip install pyvista)"
+    return None
+
+
+def magnification(deflection: float, size: float) -> float:
+    """The 1-2-5 factor (at least 1) that draws a ``deflection`` as about a tenth of ``size``."""
+    if deflection <= 0:
+        return 1.0
+    target = 0.1 * size / deflection
+    if target <= 1:
+        return 1.0
+    decade = 10 ** math.floor(math.log10(target))
+    return max(f * decade for f in (1, 2, 5) if f * decade <= target)
+
+
+def peak_picture(xdmf: Path, png: Path, name: str) -> dict:
+    """Draw body ``name`` of ``xdmf`` at the output time of its largest |u| into ``png``:
+    in the body frame, the displacement magnified (stated on the picture), over the
+    undeformed outline in grey; one panel per cell field (|u| where there is none)."""
+    import pyvista
+
+    points, cells, steps = read_series(xdmf)
+    deflections = [float(np.linalg.norm(nodes["displacement"], axis=1).max()) for _, nodes, _ in steps]
+    k = int(np.argmax(deflections))
+    t, nodes, cell_fields = steps[k]
+    factor = magnification(deflections[k], float(np.ptp(points, axis=0).max()))
+    cell_type = pyvista.CellType.TRIANGLE if cells.shape[1] == 3 else pyvista.CellType.TETRA
+    undeformed = pyvista.UnstructuredGrid({cell_type: cells}, points)
+    deformed = pyvista.UnstructuredGrid({cell_type: cells}, points + factor * nodes["displacement"])
+    for field, values in cell_fields.items():
+        deformed.cell_data[field] = values
+    deformed.point_data["displacement"] = np.linalg.norm(nodes["displacement"], axis=1)
+    fields = list(cell_fields) or ["displacement"]
+    outline = undeformed.extract_surface().extract_feature_edges()
+    flat = np.ptp(points[:, 2]) == 0
+    width, height = 1400, 360
+    plotter = pyvista.Plotter(off_screen=True, shape=(len(fields), 1), window_size=(width, height * len(fields)),
+                              border=False)
+    bar = {"vertical": True, "position_x": 0.86, "position_y": 0.1, "height": 0.75, "width": 0.05,
+           "color": "black", "title_font_size": 14, "label_font_size": 12}
+    for row, field in enumerate(fields):
+        plotter.subplot(row, 0)
+        plotter.set_background("white")
+        plotter.add_mesh(deformed, scalars=field, cmap="viridis", scalar_bar_args={**bar, "title": TITLES[field]})
+        plotter.add_mesh(outline, color="grey", line_width=1.5)
+        plotter.add_text(f"{name} at t = {t:.4g} s, largest deflection {deflections[k]:.3g} m; "
+                         f"displacement x{factor:g} (body frame), undeformed in grey", font_size=9, color="black")
+        if flat:  # fit the body's extent into the picture left of the colour bar
+            lower = np.minimum(undeformed.points.min(axis=0), deformed.points.min(axis=0))
+            upper = np.maximum(undeformed.points.max(axis=0), deformed.points.max(axis=0))
+            plotter.view_xy()
+            plotter.enable_parallel_projection()
+            center = 0.5 * (lower + upper)
+            plotter.camera.focal_point = center
+            plotter.camera.position = center + np.array([0.0, 0.0, 1.0])
+            extent = upper - lower
+            plotter.camera.parallel_scale = 0.6 * max(extent[1], extent[0] * height / (0.8 * width))
+        else:
+            plotter.view_isometric()
+            plotter.reset_camera()
+            plotter.camera.zoom(1.3)
+    plotter.screenshot(str(png))
+    plotter.close()
+    return {"file": png.name, "t": t, "deflection_m": deflections[k], "magnification": factor, "fields": fields}
+
+
+def read_series(path: Path):
+    """(points, cells, steps) of a body's XDMF (flexcreep.io.xdmf) through meshio: points
+    (n, 3), cells (c, vertices), and per step (t, point fields, cell fields)."""
+    import meshio
+
+    with meshio.xdmf.TimeSeriesReader(path) as reader:
+        points, (block,) = reader.read_points_cells()
+        steps = []
+        for k in range(reader.num_steps):
+            t, nodes, cells = reader.read_data(k)
+            steps.append((t, nodes, {name: values[0] for name, values in cells.items()}))
+    return points, block.data, steps
+
+
+def draw_peaks(out: Path, bodies: list[str]) -> dict:
+    """``BODY_peak.png`` in ``out`` for each body with an XDMF there (this process)."""
+    missing = pyvista_missing()
+    if missing is not None:
+        return {"skipped": missing}
+    return {name: peak_picture(out / f"{name}.xdmf", out / f"{name}_peak.png", name)
+            for name in bodies if (out / f"{name}.xdmf").exists()}
+
+
+def peak_pictures(out: Path, bodies: list[str], timeout: float = 600.0) -> dict:
+    """``BODY_peak.png`` for each body, drawn in a process of its own: per body what was
+    drawn (time, deflection, magnification, fields), or ``{"skipped": why}``."""
+    import flexcreep
+
+    source = str(Path(flexcreep.__file__).parents[1])  # this flexcreep, installed or not
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [source, os.environ.get("PYTHONPATH")]))}
+    if not env.get("DISPLAY"):
+        env.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")  # no X server to try first
+    try:
+        result = subprocess.run([sys.executable, "-m", "flexcreep.io.pictures", str(out), *bodies], env=env,
+                                capture_output=True, text=True, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        return {"skipped": f"the renderer did not finish in {timeout:g} s"}
+    if result.returncode != 0:
+        return {"skipped": f"the renderer failed (exit {result.returncode}): {result.stderr.strip()[-500:]}"}
+    return json.loads(result.stdout.strip().splitlines()[-1])
+
+
+if __name__ == "__main__":
+    print(json.dumps(draw_peaks(Path(sys.argv[1]), sys.argv[2:])))
