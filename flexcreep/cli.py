@@ -1,4 +1,4 @@
-"""``flexcreep run | modes | validate | explain`` — the command line.
+"""``flexcreep run | modes | render | validate | explain`` — the command line.
 
 Without a scene file the built-in paper arm is used. ``--set KEY=VALUE`` (repeatable)
 overrides a scene field, e.g. ``--set simulation.dt=1e-4 --set bodies.0.modes.count=8``.
@@ -42,6 +42,11 @@ def _parser() -> argparse.ArgumentParser:
     modes.add_argument("--spin-range", metavar="START:STOP:N", type=_spin_range,
                        help="N spins from START to STOP [rad/s]: a Campbell diagram")
     modes.add_argument("--png", metavar="PATH", help="write the Campbell diagram to PATH")
+    render = sub.add_parser("render", help="a picture (or with --gif an animation) of a run's bodies moving, "
+                                           "from its output folder")
+    render.add_argument("folder", help="the output folder of a run (its XDMF files)")
+    render.add_argument("--field", help="colour by this field (default: von_mises, or |u| where a body lacks it)")
+    render.add_argument("--gif", action="store_true", help="one frame per output time into render.gif")
     scene_args(sub.add_parser("validate", help="check a scene without running it"))
     scene_args(sub.add_parser("explain", help="show the terms and defaults a scene resolves to"))
     return p
@@ -60,6 +65,18 @@ def _spin_range(text: str) -> list[float]:
 
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
+    if args.command == "render":  # no dolfinx or MPI in this process (flexcreep.io.pictures)
+        from flexcreep.io.pictures import pyvista_missing, render
+
+        if pyvista_missing():
+            print(f"flexcreep render: {pyvista_missing()}", file=sys.stderr)
+            return 1
+        try:
+            print(f"wrote {render(Path(args.folder), args.field, args.gif)}")
+        except ValueError as err:
+            print(f"flexcreep render: {err}", file=sys.stderr)
+            return 2
+        return 0
     from mpi4py import MPI
 
     comm = MPI.COMM_WORLD

@@ -19,6 +19,9 @@ from pathlib import Path
 
 import numpy as np
 
+if not os.environ.get("DISPLAY"):  # headless: vtk's EGL window, without trying an X server first
+    os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
+
 TITLES = {"von_mises": "von Mises [Pa]", "temperature": "T [K]", "creep_strain": "creep strain p",
           "displacement": "|u| [m]"}
 
@@ -43,6 +46,39 @@ def magnification(deflection: float, size: float) -> float:
     return max(f * decade for f in (1, 2, 5) if f * decade <= target)
 
 
+WIDTH, HEIGHT = 1400, 360  # pixels of one panel
+BAR = {"vertical": True, "position_x": 0.86, "position_y": 0.1, "height": 0.75, "width": 0.05,
+       "color": "black", "title_font_size": 14, "label_font_size": 12}
+
+
+def _grid(cells: np.ndarray, positions: np.ndarray, nodes: dict, cell_fields: dict):
+    """A pyvista grid of the cells at ``positions``, carrying |u| and the cell fields."""
+    import pyvista
+
+    cell_type = pyvista.CellType.TRIANGLE if cells.shape[1] == 3 else pyvista.CellType.TETRA
+    grid = pyvista.UnstructuredGrid({cell_type: cells}, positions)
+    grid.point_data["displacement"] = np.linalg.norm(nodes["displacement"], axis=1)
+    for field, values in cell_fields.items():
+        grid.cell_data[field] = values
+    return grid
+
+
+def _frame(plotter, lower: np.ndarray, upper: np.ndarray, flat: bool, aspect: float) -> None:
+    """Camera on the box [lower, upper]: seen from +z and filling the panel (height/width
+    ``aspect``) left of the colour bar for a plane body, isometric otherwise."""
+    if flat:
+        plotter.view_xy()
+        plotter.enable_parallel_projection()
+        center, extent = 0.5 * (lower + upper), upper - lower
+        plotter.camera.focal_point = center
+        plotter.camera.position = center + np.array([0.0, 0.0, 1.0])
+        plotter.camera.parallel_scale = 0.6 * max(extent[1], extent[0] * aspect / 0.8)
+    else:
+        plotter.view_isometric()
+        plotter.reset_camera(bounds=np.column_stack([lower, upper]).ravel())
+        plotter.camera.zoom(1.3)
+
+
 def peak_picture(xdmf: Path, png: Path, name: str) -> dict:
     """Draw body ``name`` of ``xdmf`` at the output time of its largest |u| into ``png``:
     in the body frame, the displacement magnified (stated on the picture), over the
@@ -54,44 +90,69 @@ def peak_picture(xdmf: Path, png: Path, name: str) -> dict:
     k = int(np.argmax(deflections))
     t, nodes, cell_fields = steps[k]
     factor = magnification(deflections[k], float(np.ptp(points, axis=0).max()))
-    cell_type = pyvista.CellType.TRIANGLE if cells.shape[1] == 3 else pyvista.CellType.TETRA
-    undeformed = pyvista.UnstructuredGrid({cell_type: cells}, points)
-    deformed = pyvista.UnstructuredGrid({cell_type: cells}, points + factor * nodes["displacement"])
-    for field, values in cell_fields.items():
-        deformed.cell_data[field] = values
-    deformed.point_data["displacement"] = np.linalg.norm(nodes["displacement"], axis=1)
+    deformed = _grid(cells, points + factor * nodes["displacement"], nodes, cell_fields)
+    outline = _grid(cells, points, nodes, {}).extract_surface().extract_feature_edges()
     fields = list(cell_fields) or ["displacement"]
-    outline = undeformed.extract_surface().extract_feature_edges()
-    flat = np.ptp(points[:, 2]) == 0
-    width, height = 1400, 360
-    plotter = pyvista.Plotter(off_screen=True, shape=(len(fields), 1), window_size=(width, height * len(fields)),
+    lower = np.minimum(points.min(axis=0), deformed.points.min(axis=0))
+    upper = np.maximum(points.max(axis=0), deformed.points.max(axis=0))
+    plotter = pyvista.Plotter(off_screen=True, shape=(len(fields), 1), window_size=(WIDTH, HEIGHT * len(fields)),
                               border=False)
-    bar = {"vertical": True, "position_x": 0.86, "position_y": 0.1, "height": 0.75, "width": 0.05,
-           "color": "black", "title_font_size": 14, "label_font_size": 12}
     for row, field in enumerate(fields):
         plotter.subplot(row, 0)
         plotter.set_background("white")
-        plotter.add_mesh(deformed, scalars=field, cmap="viridis", scalar_bar_args={**bar, "title": TITLES[field]})
+        plotter.add_mesh(deformed, scalars=field, cmap="viridis", scalar_bar_args={**BAR, "title": TITLES[field]})
         plotter.add_mesh(outline, color="grey", line_width=1.5)
         plotter.add_text(f"{name} at t = {t:.4g} s, largest deflection {deflections[k]:.3g} m; "
                          f"displacement x{factor:g} (body frame), undeformed in grey", font_size=9, color="black")
-        if flat:  # fit the body's extent into the picture left of the colour bar
-            lower = np.minimum(undeformed.points.min(axis=0), deformed.points.min(axis=0))
-            upper = np.maximum(undeformed.points.max(axis=0), deformed.points.max(axis=0))
-            plotter.view_xy()
-            plotter.enable_parallel_projection()
-            center = 0.5 * (lower + upper)
-            plotter.camera.focal_point = center
-            plotter.camera.position = center + np.array([0.0, 0.0, 1.0])
-            extent = upper - lower
-            plotter.camera.parallel_scale = 0.6 * max(extent[1], extent[0] * height / (0.8 * width))
-        else:
-            plotter.view_isometric()
-            plotter.reset_camera()
-            plotter.camera.zoom(1.3)
+        _frame(plotter, lower, upper, np.ptp(points[:, 2]) == 0, HEIGHT / WIDTH)
     plotter.screenshot(str(png))
     plotter.close()
     return {"file": png.name, "t": t, "deflection_m": deflections[k], "magnification": factor, "fields": fields}
+
+
+def render(out: Path, field: str | None = None, gif: bool = False) -> Path:
+    """The whole tree of a run's output folder in the inertial frame (X + motion, true
+    scale), coloured by ``field`` (default von Mises where every body has it, else |u|):
+    ``render.png`` at the last output time, or with ``gif`` ``render.gif``, one frame per
+    output time. Reads only the folder's XDMF files."""
+    import pyvista
+    from PIL import Image
+
+    paths = sorted(out.glob("*.xdmf"))
+    if not paths:
+        raise ValueError(f"{out}: no XDMF files to render (was the run made with output.xdmf = false?)")
+    bodies = [read_series(path) for path in paths]
+    available = set.intersection(*({"displacement", *steps[0][2]} for _, _, steps in bodies))
+    field = field or ("von_mises" if "von_mises" in available else "displacement")
+    if field not in available:
+        raise ValueError(f"--field {field!r}: not a field of every body here; allowed: {', '.join(sorted(available))}")
+    n_steps = min(len(steps) for _, _, steps in bodies)
+    positions = [[points + steps[k][1]["motion"] for k in range(n_steps)] for points, _, steps in bodies]
+    everywhere = np.concatenate([np.concatenate(body) for body in positions])
+    grids = [[_grid(cells, body[k], *steps[k][1:]) for k in range(n_steps)]
+             for (_, cells, steps), body in zip(bodies, positions)]
+    values = np.concatenate([grid[field] for body in grids for grid in body])
+    bar = {**BAR, "title": TITLES.get(field, field)}
+    flat = np.ptp(everywhere[:, 2]) == 0
+    size = (WIDTH, 2 * HEIGHT)
+    plotter = pyvista.Plotter(off_screen=True, window_size=size)
+    images = []
+    for k in range(n_steps) if gif else [n_steps - 1]:
+        plotter.clear()
+        plotter.set_background("white")
+        for body in grids:
+            plotter.add_mesh(body[k], scalars=field, cmap="viridis", clim=(values.min(), values.max()),
+                             scalar_bar_args=bar)
+        plotter.add_text(f"{out.name}: t = {bodies[0][2][k][0]:.4g} s (inertial frame, true scale)", font_size=10,
+                         color="black")
+        _frame(plotter, everywhere.min(axis=0), everywhere.max(axis=0), flat, size[1] / size[0])
+        images.append(Image.fromarray(plotter.screenshot(return_img=True)))
+    plotter.close()
+    if not gif:
+        images[0].save(out / "render.png")
+        return out / "render.png"
+    images[0].save(out / "render.gif", save_all=True, append_images=images[1:], duration=100, loop=0)
+    return out / "render.gif"
 
 
 def read_series(path: Path):
@@ -124,8 +185,6 @@ def peak_pictures(out: Path, bodies: list[str], timeout: float = 600.0) -> dict:
 
     source = str(Path(flexcreep.__file__).parents[1])  # this flexcreep, installed or not
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [source, os.environ.get("PYTHONPATH")]))}
-    if not env.get("DISPLAY"):
-        env.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")  # no X server to try first
     try:
         result = subprocess.run([sys.executable, "-m", "flexcreep.io.pictures", str(out), *bodies], env=env,
                                 capture_output=True, text=True, timeout=timeout)

@@ -3,10 +3,15 @@
 from __future__ import annotations
 
 import json
+import os
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 from matplotlib import image
+from PIL import Image
 from test_xdmf import read_series
 
 from flexcreep.coupling.run import run
@@ -15,6 +20,8 @@ from flexcreep.scene import schema
 from flexcreep.scene.builder import build
 
 SHORT = ["simulation.t_end=0.05", "output.every=20"]
+ROOT = Path(__file__).parents[2]
+needs_pyvista = pytest.mark.skipif(pyvista_missing() is not None, reason="pyvista not installed")
 
 
 @pytest.mark.parametrize(("deflection", "size", "factor"), [(1e-3, 1.0, 100), (3e-3, 1.0, 20), (4e-5, 2.0, 5000),
@@ -24,7 +31,7 @@ def test_magnification_draws_the_deflection_as_a_tenth_of_the_body(deflection, s
     assert magnification(deflection, size) == factor
 
 
-@pytest.mark.skipif(pyvista_missing() is not None, reason="pyvista not installed")
+@needs_pyvista
 def test_the_peak_picture_shows_the_bent_link(tmp_path):
     """Default arm, 0.05 s: link_peak.png exists and is a picture, not a blank: 5-60 % of
     its pixels coloured and over 50 colours of the map. It shows the output time of the
@@ -53,3 +60,29 @@ def test_the_peak_picture_shows_the_bent_link(tmp_path):
         return luminance[:, first:last][body[:, first:last]].mean()
 
     assert mean_luminance(columns[0], columns[0] + tenth) > mean_luminance(columns[-1] - tenth, columns[-1] + 1)
+
+
+@needs_pyvista
+def test_render_animates_every_output_time(tmp_path):
+    """`flexcreep render DIR --gif` (a process without dolfinx, as vtk needs): one frame per
+    output time of the XDMF, the link moves between the first and the last frame (over 1 %
+    of the pixels change); `--field` naming a field the bodies lack is refused with the
+    allowed ones, before any drawing."""
+    run(build(schema.load(None, SHORT)), tmp_path, progress=False)
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+
+    def render(*args):
+        return subprocess.run([sys.executable, "-m", "flexcreep.cli", "render", str(tmp_path), *args], env=env,
+                              capture_output=True, text=True, timeout=600)
+
+    result = render("--gif")
+    assert result.returncode == 0, result.stderr[-3000:]
+    _, _, steps = read_series(tmp_path / "link.xdmf")
+    gif = Image.open(tmp_path / "render.gif")
+    assert gif.n_frames == len(steps)
+    first = np.asarray(gif.convert("RGB"), dtype=float)
+    gif.seek(gif.n_frames - 1)
+    last = np.asarray(gif.convert("RGB"), dtype=float)
+    assert (np.abs(first - last).sum(axis=2) > 30).mean() > 0.01
+    refused = render("--field", "temperature")
+    assert refused.returncode == 2 and "'temperature'" in refused.stderr and "von_mises" in refused.stderr
