@@ -76,7 +76,8 @@ def test_meshio_reads_every_field_at_every_step(runs):
         np.testing.assert_allclose(np.linalg.norm(X + motion, axis=1), np.linalg.norm(X + u, axis=1), atol=1e-12)
         probe = probes[k * EVERY][tip_columns]
         assert np.isclose(probes[k * EVERY, 0], t)
-        face_mean = np.trapz(u[tip, :2], points[tip, 1], axis=0) / np.ptp(points[tip, 1])
+        y, values = points[tip, 1], u[tip, :2]
+        face_mean = (0.5 * (values[1:] + values[:-1]) * np.diff(y)[:, None]).sum(axis=0) / np.ptp(y)  # trapezoidal
         np.testing.assert_allclose(face_mean, probe, atol=1e-2 * peak)
     assert np.ptp(steps[-1][2]["temperature"]) > 50  # 500 K at the joint, 400 K at the tip
     assert steps[-1][2]["creep_strain"].max() > 0
