@@ -8,12 +8,12 @@
 #   2. .venv created with --system-site-packages from /usr/bin/python3, so it sees
 #      Debian's dolfinx and friends.
 #   3. numpy pinned to the version Debian's dolfinx was built against.
-#   4. pip install -e ".[test(,EXTRAS)]"   (extras from $FLEXCREEP_EXTRAS, e.g. "viz"),
+#   4. pip install -e ".[test(,EXTRAS)]"   (extras from $FLEXCREEP_EXTRAS; pyvista is a dependency),
 #      skipped when pyproject.toml, the extras and the pin are unchanged (stamp file).
 #   5. check that .venv/bin/python can import dolfinx and flexcreep.
 #
 # Environment knobs:
-#   FLEXCREEP_EXTRAS   extra optional-dependency groups, comma/space separated ("viz")
+#   FLEXCREEP_EXTRAS   extra optional-dependency groups, comma/space separated
 #
 # Never use the first `python3` on PATH: it may be a pyenv/conda interpreter that cannot
 # import Debian's dolfinx.  Everything here uses /usr/bin/python3 or .venv/bin/python.
@@ -48,6 +48,7 @@ COMMON_PKGS=(
     python3-dolfinx-real python3-petsc4py-real python3-slepc4py-real
     python3-gmsh python3-mpi4py python3-scipy python3-matplotlib python3-sympy python3-pytest
     python3-meshio python3-h5py
+    libegl1 libegl-mesa0   # headless OpenGL (EGL) for the vtk wheel under pyvista: the pictures
     openmpi-bin make ca-certificates git
 )
 case "$OS_ID:$CODENAME" in

@@ -31,7 +31,7 @@ def pyvista_missing() -> str | None:
     try:
         import pyvista  # noqa: F401
     except ImportError as err:
-        return f"pyvista cannot be imported ({err}): install the 'viz' extra (pip install pyvista)"
+        return f"pyvista cannot be imported ({err}): pip install pyvista (scripts/setup.sh does)"
     return None
 
 
