@@ -68,8 +68,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.command == "render":  # no dolfinx or MPI in this process (flexcreep.io.pictures)
         from flexcreep.io.pictures import pyvista_missing, render
 
-        if pyvista_missing():
-            print(f"flexcreep render: {pyvista_missing()}", file=sys.stderr)
+        missing = pyvista_missing()
+        if missing:
+            print(f"flexcreep render: {missing}", file=sys.stderr)
             return 1
         try:
             print(f"wrote {render(Path(args.folder), args.field, args.gif)}")
@@ -86,8 +87,8 @@ def main(argv: list[str] | None = None) -> int:
     except schema.SceneError as err:
         say(f"flexcreep: invalid scene: {err}", file=sys.stderr)
         return 2
-    out = Path(args.out) if args.command == "run" and args.out else Path("out") / scene["name"]
-    quiet_form_compiler(_log_file(out if args.command == "run" else Path.cwd(), comm.rank) if args.debug else None)
+    out = (Path(args.out) if args.out else Path("out") / scene["name"]) if args.command == "run" else None
+    quiet_form_compiler(_log_file(out or Path.cwd(), comm.rank) if args.debug else None)
     from flexcreep.scene.builder import build
 
     plan = build(scene)
