@@ -136,6 +136,8 @@ def main(argv: list[str] | None = None) -> int:
     say(f"{scene['name']}: {summary['steps']} steps to t = {summary['t_final']:.4g} s in "
         f"{wall['total']:.2f} s ({summary['microseconds_per_step']:.0f} µs/step)")
     say(outputs_line(out))
+    if "skipped" in summary.get("pictures", {}):
+        say(f"flexcreep: no pictures: {summary['pictures']['skipped']}", file=sys.stderr)
     return 0
 
 

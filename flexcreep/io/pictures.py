@@ -114,7 +114,8 @@ def render(out: Path, field: str | None = None, gif: bool = False) -> Path:
     """The whole tree of a run's output folder in the inertial frame (X + motion, true
     scale), coloured by ``field`` (default von Mises where every body has it, else |u|):
     ``render.png`` at the last output time, or with ``gif`` ``render.gif``, one frame per
-    output time. Reads only the folder's XDMF files."""
+    output time. Reads only the folder's XDMF files; call it where dolfinx is not imported
+    (the module's docstring says why), as ``flexcreep render`` does."""
     import pyvista
     from PIL import Image
 
