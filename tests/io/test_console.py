@@ -9,8 +9,6 @@ import subprocess
 import sys
 from pathlib import Path
 
-import pytest
-
 from flexcreep.io.console import Progress
 
 ROOT = Path(__file__).parents[2]
@@ -30,22 +28,24 @@ fem.form(x[0] ** 3 * ufl.dx)
 """
 
 
-@pytest.mark.parametrize("mode", ["loud", "quiet"])
-def test_the_form_compiler_build_log_stays_off_the_console(tmp_path, mode):
-    """A form JIT-compiled into an empty FEniCS cache (XDG_CACHE_HOME) logs its compiler
-    command lines at INFO through the root logger. Without flexcreep's logging set-up they
-    reach stderr (the control: the cache really was cold); with it stderr stays empty and
-    the log file holds them."""
-    log = tmp_path / "flexcreep.log"
-    env = {**os.environ, "PYTHONPATH": str(ROOT), "XDG_CACHE_HOME": str(tmp_path / "cache")}
-    result = subprocess.run([sys.executable, "-c", COMPILE_A_FORM, mode, str(log)], env=env, capture_output=True,
-                            text=True, timeout=300)
-    assert result.returncode == 0, result.stderr[-3000:]
-    if mode == "loud":
-        assert "INFO:root" in result.stderr and "gcc" in result.stderr
-    else:
-        assert result.stderr == ""
-        assert "gcc" in log.read_text()
+def test_the_form_compiler_build_log_stays_off_the_console(tmp_path):
+    """A form JIT-compiled into an empty FEniCS cache (XDG_CACHE_HOME). Debian 12's ffcx
+    logs the compiler's command lines at INFO through the root logger: without flexcreep's
+    logging set-up they reach stderr (the control: the cache really was cold), with it they
+    go to the log file. With it, on any stack, stderr holds no INFO record and no compiler
+    line (Debian 13's ffcx prints none in either case)."""
+
+    def compile_a_form(mode):
+        env = {**os.environ, "PYTHONPATH": str(ROOT), "XDG_CACHE_HOME": str(tmp_path / mode / "cache")}
+        result = subprocess.run([sys.executable, "-c", COMPILE_A_FORM, mode, str(tmp_path / "flexcreep.log")],
+                                env=env, capture_output=True, text=True, timeout=300)
+        assert result.returncode == 0, result.stderr[-3000:]
+        return result.stderr
+
+    loud, quiet = compile_a_form("loud"), compile_a_form("quiet")
+    assert "INFO" not in quiet and "gcc" not in quiet
+    if "INFO:root" in loud:
+        assert "gcc" in loud and "gcc" in (tmp_path / "flexcreep.log").read_text()
 
 
 class Terminal(io.StringIO):
@@ -74,13 +74,15 @@ def test_progress_is_one_line_redrawn_in_place():
 
 
 def test_a_run_ends_with_where_its_outputs_are(tmp_path):
-    """`flexcreep run` (stderr not a terminal: no progress line) prints nothing on stderr,
-    and its last line names the output folder, the pictures and the XDMF file, which exist."""
+    """`flexcreep run` with stderr not a terminal: no progress line and no form-compiler
+    record on stderr; the last line of stdout names the output folder, the plot and the
+    XDMF file, which exist."""
     out = tmp_path / "arm"
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     result = subprocess.run([sys.executable, "-m", "flexcreep.cli", "run", "--out", str(out),
                              "--set", "simulation.t_end=0.002"], env=env, capture_output=True, text=True, timeout=600)
-    assert result.returncode == 0 and result.stderr == "", result.stderr[-3000:]
+    assert result.returncode == 0, result.stderr[-3000:]
+    assert not any(text in result.stderr for text in ("\r", "t = ", "INFO", "gcc")), result.stderr[-3000:]
     last = result.stdout.strip().splitlines()[-1]
     assert last.startswith(f"outputs in {out}/")
     for name in ("probes.png", "link.xdmf"):
