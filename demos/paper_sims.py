@@ -15,7 +15,10 @@ held link's sag grows about 3.6-fold, from 0.25 mm to 0.9 mm; the swinging arm's
 oscillates around a correspondingly larger offset. It does not reach the paper's 0.08 m,
 nor diverge: creep adds an eigenstrain load, it does not remove stiffness.
 
-    .venv/bin/python demos/paper_sims.py [--out out/paper_sims]
+    .venv/bin/python demos/paper_sims.py [--out out/paper_sims] [--quick]
+
+``--quick`` cuts the creep phase to 1e4 s and the swing to 0.01 s (a check that the demo
+runs, not the paper's result).
 """
 
 from __future__ import annotations
@@ -30,6 +33,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 from mpi4py import MPI  # noqa: E402
 
 from flexcreep.coupling.run import run  # noqa: E402
+from flexcreep.io.console import quiet_form_compiler  # noqa: E402
 from flexcreep.io.probes import read_csv  # noqa: E402
 from flexcreep.scene import schema  # noqa: E402
 from flexcreep.scene.builder import build  # noqa: E402
@@ -37,6 +41,8 @@ from flexcreep.scene.builder import build  # noqa: E402
 DEMOS = Path(__file__).parent
 NO_CREEP = ["bodies.0.creep.law=\"none\"", "creep_phase.duration=0"]
 QUIET = ["output.xdmf=false", "output.plots=false"]
+QUICK_SWING = ["simulation.t_end=0.01"]
+QUICK = ["creep_phase.duration=1e4", *QUICK_SWING]
 
 
 def tip_series(scene: Path, out: Path, overrides: list[str]):
@@ -48,15 +54,18 @@ def tip_series(scene: Path, out: Path, overrides: list[str]):
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", default="out/paper_sims")
+    parser.add_argument("--quick", action="store_true", help="a short creep phase and swing (a smoke run)")
     args = parser.parse_args()
+    quiet_form_compiler()
     out = Path(args.out)
+    quick, quick_swing = (QUICK, QUICK_SWING) if args.quick else ([], [])
     for number, figure in ((1, 4), (2, 5)):
         scene = DEMOS / f"paper_sim{number}.toml"
-        t0, plain, _ = tip_series(scene, out / f"sim{number}_no_creep", NO_CREEP)
-        t1, crept, summary = tip_series(scene, out / f"sim{number}_creep", [])
+        t0, plain, _ = tip_series(scene, out / f"sim{number}_no_creep", [*NO_CREEP, *quick_swing])
+        t1, crept, summary = tip_series(scene, out / f"sim{number}_creep", quick)
         calibrated = DEMOS / f"paper_sim{number}_calibrated.toml"
         if calibrated.exists():
-            t2, steel, _ = tip_series(calibrated, out / f"sim{number}_calibrated", [])
+            t2, steel, _ = tip_series(calibrated, out / f"sim{number}_calibrated", quick)
         if MPI.COMM_WORLD.rank:
             continue
         sag = summary["creep_phase"]["final"]["tip_uy"]

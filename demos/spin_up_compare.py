@@ -64,6 +64,7 @@ import numpy as np  # noqa: E402
 from mpi4py import MPI  # noqa: E402
 
 from flexcreep.coupling.run import RunFailed, frequencies, run  # noqa: E402
+from flexcreep.io.console import quiet_form_compiler  # noqa: E402
 from flexcreep.io.probes import read_csv  # noqa: E402
 from flexcreep.scene import schema  # noqa: E402
 from flexcreep.scene.builder import build  # noqa: E402
@@ -90,6 +91,7 @@ def main(argv=None) -> int:
     p.add_argument("--t-end", type=float, default=20.0, help="end time [s] (default 20; Ts = 15 s)")
     p.add_argument("--out", default="out/spin_up_compare", help="output folder (default out/spin_up_compare)")
     args = p.parse_args(argv)
+    quiet_form_compiler()
     comm = MPI.COMM_WORLD
     out = Path(args.out)
     say = print if comm.rank == 0 else (lambda *a, **k: None)
