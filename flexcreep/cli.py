@@ -1,4 +1,4 @@
-"""``flexcreep run | modes | validate | explain`` — the command line.
+"""``flexcreep run | modes | render | validate | explain`` — the command line.
 
 Without a scene file the built-in paper arm is used. ``--set KEY=VALUE`` (repeatable)
 overrides a scene field, e.g. ``--set simulation.dt=1e-4 --set bodies.0.modes.count=8``.
@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from flexcreep.io.console import outputs_line, quiet_form_compiler
 from flexcreep.scene import schema
 
 
@@ -24,11 +25,14 @@ def _parser() -> argparse.ArgumentParser:
         sp.add_argument("scene", nargs="?", help="scene TOML (default: the paper's arm)")
         sp.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                         help="override a scene field (repeatable)")
+        sp.add_argument("--debug", action="store_true",
+                        help="log everything (the form compiler's builds too) to flexcreep.log in the output "
+                             "folder (run) or the working directory")
 
     run = sub.add_parser("run", help="run a scene and write outputs")
     scene_args(run)
     run.add_argument("--out", default=None, help="output folder (default: out/<scene name>)")
-    run.add_argument("--quiet", action="store_true", help="no progress lines")
+    run.add_argument("--quiet", action="store_true", help="no progress line")
     modes = sub.add_parser("modes", help="natural frequencies of each body's clamped modes")
     scene_args(modes)
     modes.add_argument("--json", action="store_true", help="print JSON")
@@ -38,6 +42,11 @@ def _parser() -> argparse.ArgumentParser:
     modes.add_argument("--spin-range", metavar="START:STOP:N", type=_spin_range,
                        help="N spins from START to STOP [rad/s]: a Campbell diagram")
     modes.add_argument("--png", metavar="PATH", help="write the Campbell diagram to PATH")
+    render = sub.add_parser("render", help="a picture (or with --gif an animation) of a run's bodies moving, "
+                                           "from its output folder")
+    render.add_argument("folder", help="the output folder of a run (its XDMF files)")
+    render.add_argument("--field", help="colour by this field (default: von_mises, or |u| where a body lacks it)")
+    render.add_argument("--gif", action="store_true", help="one frame per output time into render.gif")
     scene_args(sub.add_parser("validate", help="check a scene without running it"))
     scene_args(sub.add_parser("explain", help="show the terms and defaults a scene resolves to"))
     return p
@@ -56,6 +65,19 @@ def _spin_range(text: str) -> list[float]:
 
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
+    if args.command == "render":  # no dolfinx or MPI in this process (flexcreep.io.pictures)
+        from flexcreep.io.pictures import pyvista_missing, render
+
+        missing = pyvista_missing()
+        if missing:
+            print(f"flexcreep render: {missing}", file=sys.stderr)
+            return 1
+        try:
+            print(f"wrote {render(Path(args.folder), args.field, args.gif)}")
+        except ValueError as err:
+            print(f"flexcreep render: {err}", file=sys.stderr)
+            return 2
+        return 0
     from mpi4py import MPI
 
     comm = MPI.COMM_WORLD
@@ -65,6 +87,8 @@ def main(argv: list[str] | None = None) -> int:
     except schema.SceneError as err:
         say(f"flexcreep: invalid scene: {err}", file=sys.stderr)
         return 2
+    out = (Path(args.out) if args.out else Path("out") / scene["name"]) if args.command == "run" else None
+    quiet_form_compiler(_log_file(out or Path.cwd(), comm.rank) if args.debug else None)
     from flexcreep.scene.builder import build
 
     plan = build(scene)
@@ -103,7 +127,6 @@ def main(argv: list[str] | None = None) -> int:
                 say(f"  spin {point['omega_rad_s']:g} rad/s: "
                     + ", ".join(f"{f:.4f}" for f in point["frequencies_hz"]) + f" Hz{rates}")
         return 0
-    out = Path(args.out) if args.out else Path("out") / scene["name"]
     try:
         summary = runner.run(plan, out, comm, progress=not args.quiet)
     except runner.RunFailed as err:
@@ -111,8 +134,17 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     wall = summary["wall_seconds"]
     say(f"{scene['name']}: {summary['steps']} steps to t = {summary['t_final']:.4g} s in "
-        f"{wall['total']:.2f} s ({summary['microseconds_per_step']:.0f} µs/step); outputs in {out}")
+        f"{wall['total']:.2f} s ({summary['microseconds_per_step']:.0f} µs/step)")
+    say(outputs_line(out))
+    if "skipped" in summary.get("pictures", {}):
+        say(f"flexcreep: no pictures: {summary['pictures']['skipped']}", file=sys.stderr)
     return 0
+
+
+def _log_file(folder: Path, rank: int) -> Path:
+    """flexcreep.log in ``folder`` (created) for rank 0, flexcreep.rank<r>.log for the others."""
+    folder.mkdir(parents=True, exist_ok=True)
+    return folder / ("flexcreep.log" if rank == 0 else f"flexcreep.rank{rank}.log")
 
 
 if __name__ == "__main__":

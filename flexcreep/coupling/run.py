@@ -2,14 +2,13 @@
 
 Every rank holds the same reduced arrays (the fem layer sums them over the
 communicator), so the time loop runs identically on each rank; rank 0 writes the
-history files and all ranks write the XDMF collectively.
+history files and the XDMF (from fields gathered to it).
 """
 
 from __future__ import annotations
 
 import json
 import resource
-import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
@@ -25,6 +24,8 @@ from flexcreep.fem._compat import DOLFINX_VERSION
 from flexcreep.fem.body import BodyModel, FlexibleBody
 from flexcreep.fem.mesh import LinkGeometry, MeshSpec, link_mesh, msh_path
 from flexcreep.fem.quadrature import QuadratureBridge
+from flexcreep.io.console import Progress
+from flexcreep.io.pictures import peak_pictures
 from flexcreep.io.probes import ProbeSeries
 from flexcreep.io.xdmf import BodyXDMF
 from flexcreep.materials.creep import CreepLaw
@@ -278,7 +279,7 @@ def _time_loop(plan, integrator, system, state, record, write, timer, progress, 
     updates what follows each accepted step (dynamic creep) before the step counts."""
     n_steps = int(round(plan.t_end / plan.dt))
     steps_done, error = 0, None
-    report_every = max(1, n_steps // 10)
+    bar = Progress(plan.name, plan.t_end, progress and comm.rank == 0)
     try:
         record(state)
         if write:
@@ -293,11 +294,11 @@ def _time_loop(plan, integrator, system, state, record, write, timer, progress, 
                 if write and i % plan.output_every == 0:
                     with timer.phase("output"):
                         write(state)
-                if progress and comm.rank == 0 and i % report_every == 0:
-                    print(f"[flexcreep] {plan.name}: t = {state.t:.4g} s ({100 * i // n_steps}%)",
-                          file=sys.stderr, flush=True)
+                bar.update(state.t, plan.dt, integrator.iterations)
     except (RuntimeError, ArithmeticError, np.linalg.LinAlgError) as err:
         error = f"{type(err).__name__}: {err}"
+    finally:
+        bar.close()
     return state, steps_done, error
 
 
@@ -324,15 +325,17 @@ def _summary(plan, comm, timer, t_start, state, steps_done, error, series, bodie
 
 
 def _finish(out, plan, summary, series, comm, title) -> dict:
-    """Write probes.csv, summary.json and the plot (rank 0); raise RunFailed after a failure.
+    """Write probes.csv, summary.json, the plot and the pictures (rank 0); raise RunFailed after a failure.
     Every rank returns once the files are written (so any rank may read them)."""
     if comm.rank == 0:
         series.write_csv(out / "probes.csv")
-        (out / "summary.json").write_text(json.dumps(summary, indent=2))
         if plan.plots:
             from flexcreep.io.plots import plot_probes
 
             plot_probes(series, out / "probes.png", title)
+            summary["pictures"] = (peak_pictures(out, [b.name for b in plan.bodies]) if plan.xdmf else
+                                   {"skipped": "output.xdmf = false (the pictures are drawn from the XDMF)"})
+        (out / "summary.json").write_text(json.dumps(summary, indent=2))
     comm.barrier()
     if summary["error"] is not None:
         raise RunFailed(f"{plan.name}: {summary['error']}; outputs up to t = {summary['t_final']:g} s are in {out}")
