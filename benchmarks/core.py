@@ -10,7 +10,8 @@ Targets are reported as PASS/MISS; nothing fails on time. See benchmarks/README.
 1. Default scene end to end (in-process ``run()``, warm form cache; and the CLI as a
    subprocess, Python start-up included).
 2. Per-step cost of the time loop (``GeneralizedAlpha.step`` on a ``SwingingLink``) and of
-   the probe diagnostics, against the number of modes and the mesh size.
+   the probe diagnostics, against the number of modes and the mesh size; and the same on
+   the one-body Tree the fast path stands for.
 3. Work-precision: tip transverse deflection error against wall time for mesh, mode-count
    and time-step sweeps, each against a converged reference.
 """
@@ -43,6 +44,7 @@ from flexcreep.coupling.run import Timer, build_body, run  # noqa: E402
 from flexcreep.io.probes import read_csv  # noqa: E402
 from flexcreep.multibody.integrators import GeneralizedAlpha  # noqa: E402
 from flexcreep.multibody.system import SwingingLink  # noqa: E402
+from flexcreep.multibody.tree import Joint, Tree, TreeBody  # noqa: E402
 from flexcreep.scene.builder import build  # noqa: E402
 from flexcreep.scene.schema import load  # noqa: E402
 
@@ -102,7 +104,7 @@ def run_scene(overrides: list[str], repeats: int) -> dict:
         totals.append(summary["wall_seconds"]["total"])
         if best is None or summary["wall_seconds"]["total"] < best["summary"]["wall_seconds"]["total"]:
             best = {"summary": summary, "call_seconds": call,
-                    "t": data[:, 0].copy(), "tip_uy": data[:, header.index("tip_uy")].copy()}
+                    "t": data[:, 0].copy(), "tip_uy": data[:, header.index("link_tip_uy")].copy()}
     best["all_totals"] = totals
     return best
 
@@ -237,12 +239,15 @@ class _Counting:
         return self.system.residual(*args)
 
 
-def loop_cost(body, plan, n: int, steps: int, repeats: int) -> dict:
+def loop_cost(body, plan, n: int, steps: int, repeats: int, tree: bool = False) -> dict:
+    """Per-step cost of the single link's time loop: on its fast path (SwingingLink), or with
+    ``tree`` on the one-body Tree it stands for; diagnostics = probe_state (what the probes add)."""
     bplan = plan.bodies[0]
     reduced = body.reduce(n)
-    system = SwingingLink(reduced, bplan.motion, plan.gravity)
+    bodies = [TreeBody(reduced, Joint(prescribed=bplan.motion))]
+    system = Tree(bodies, plan.gravity) if tree else SwingingLink.of_tree(bodies, plan.gravity)
     integrator = GeneralizedAlpha(plan.rho_inf, plan.dt, rtol=plan.newton_rtol)
-    q0 = system.initial_deflection(plan.initial, 0.0)
+    q0 = system.initial_coordinates(plan.initial, 0.0, np.zeros(n), np.zeros(n))
     s0 = integrator.initial_state(system, 0.0, q0, np.zeros(n))
     # Untimed pass: warm-up, Newton iterations per step, the states for the diagnostics.
     counting = _Counting(system)
@@ -260,7 +265,7 @@ def loop_cost(body, plan, n: int, steps: int, repeats: int) -> dict:
     for _ in range(repeats):
         t0 = time.perf_counter()
         for st in states:
-            system.diagnostics(st.t, st.q, st.v, st.qdd)
+            system.probe_state(st.t, st.q, st.v, st.qdd)
         diag_best = min(diag_best, time.perf_counter() - t0)
     return {"modes": n, "dofs": body.V.dofmap.index_map.size_global * body.V.dofmap.index_map_bs,
             "steps": steps, "repeats": repeats,
@@ -282,6 +287,7 @@ def per_step(modes: tuple, meshes: list, steps: int, repeats: int) -> tuple[dict
         row = loop_cost(mbody, mplan, 6, steps, repeats)
         row["mesh"] = mesh_label(order, div)
         by_mesh.append(row)
+    by_tree = [loop_cost(body, plan, n, steps, repeats, tree=True) for n in modes]
     ok = all(r["step_us"] < TARGET_STEP_US for r in by_modes if r["modes"] <= 10)
 
     def fmt(r, first):
@@ -292,13 +298,20 @@ def per_step(modes: tuple, meshes: list, steps: int, repeats: int) -> tuple[dict
     headers = ["mesh", "dofs", "modes", "Newton it/step", "step [µs]", "diagnostics [µs]",
                "step+diag [µs]", f"step < {TARGET_STEP_US:g} µs"]
     note = (f"best of {repeats} x {steps} steps of GeneralizedAlpha.step (dt 1e-4, rho_inf 0.9, from rest); "
-            "diagnostics = SwingingLink.diagnostics per step (what probe recording adds).")
+            "diagnostics = probe_state per step (what probe recording adds).")
     texts.append(table("Per-step cost vs number of modes (default mesh P2 [20,2])", headers,
                        [fmt(r, "P2 [20,2]") for r in by_modes],
                        note + f"\ntarget time loop < {TARGET_STEP_US:g} µs/step for up to 10 modes: {verdict(ok)}"))
     texts.append(table("Per-step cost vs mesh size (6 modes): the mesh does not enter the time loop",
                        headers, [fmt(r, r["mesh"]) for r in by_mesh], note))
-    return {"by_modes": by_modes, "by_mesh": by_mesh, "target_step_us": TARGET_STEP_US, "meets_target": ok}, texts
+    rows = [[r["modes"], f"{r['step_us'] + r['diagnostics_us']:.1f}", f"{t['step_us'] + t['diagnostics_us']:.1f}",
+             f"{(t['step_us'] + t['diagnostics_us']) / (r['step_us'] + r['diagnostics_us']):.1f}"]
+            for r, t in zip(by_modes, by_tree)]
+    texts.append(table("Fast path: the single link on SwingingLink vs the one-body Tree (same equations, "
+                       "tests/test_fast_path.py)", ["modes", "SwingingLink step+probes [µs]", "Tree step+probes [µs]",
+                                                     "Tree / SwingingLink"], rows, note))
+    return {"by_modes": by_modes, "by_mesh": by_mesh, "by_modes_tree": by_tree, "target_step_us": TARGET_STEP_US,
+            "meets_target": ok}, texts
 
 
 # -- 3. work-precision ---------------------------------------------------------------------

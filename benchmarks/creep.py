@@ -101,7 +101,7 @@ def creep_run(law: str, overrides: list[str], repeats: int = 1) -> dict:
             summary = run(plan, Path(tmp), COMM, progress=False)
             header, data = read_csv(Path(tmp) / "creep.csv")
         walls.append(summary["wall_seconds"]["creep phase"])
-    c = summary["creep_phase"]
+    c = summary["bodies"]["link"]["creep_phase"]
     return {"law": law, "steps": c["steps"], "rejected": c["rejected_steps"], "wall": min(walls),
             "all_walls": walls, "duration": c["duration_s"], "E": plan.bodies[0].model.material.E,
             **{k: data[:, header.index(k)].copy() for k in ("t", "tip_uy", "p_max", "von_mises_max", "dt")}}

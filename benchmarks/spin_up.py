@@ -78,7 +78,7 @@ def run_case(ws: float, modes: int, dt: float, divisions=(100, 1), rho_inf=0.9, 
     with tempfile.TemporaryDirectory(prefix="flexcreep-spin-up-") as tmp:
         summary = run(build(load(SCENE, overrides)), Path(tmp), COMM, progress=False)
         header, data = read_csv(Path(tmp) / "probes.csv")
-    return {"summary": summary, "t": data[:, 0].copy(), "tip_uy": data[:, header.index("tip_uy")].copy(),
+    return {"summary": summary, "t": data[:, 0].copy(), "tip_uy": data[:, header.index("beam_tip_uy")].copy(),
             "ws": ws, "modes": modes, "dt": dt, "rho_inf": rho_inf, "divisions": list(divisions)}
 
 

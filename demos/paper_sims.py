@@ -42,7 +42,7 @@ QUIET = ["output.xdmf=false", "output.plots=false"]
 def tip_series(scene: Path, out: Path, overrides: list[str]):
     summary = run(build(schema.load(scene, [*QUIET, *overrides])), out, MPI.COMM_WORLD, progress=False)
     header, data = read_csv(out / "probes.csv")
-    return data[:, 0], data[:, header.index("tip_uy")], summary
+    return data[:, 0], data[:, header.index("link_tip_uy")], summary
 
 
 def main() -> None:
@@ -59,7 +59,7 @@ def main() -> None:
             t2, steel, _ = tip_series(calibrated, out / f"sim{number}_calibrated", [])
         if MPI.COMM_WORLD.rank:
             continue
-        sag = summary["creep_phase"]["final"]["tip_uy"]
+        sag = summary["bodies"]["link"]["creep_phase"]["final"]["tip_uy"]
         fig, ax = plt.subplots(figsize=(6.5, 4))
         ax.plot(t0, 1e3 * plain, "k-", label="without creep")
         ax.plot(t1, 1e3 * crept, "k--", label="with creep (1.5e6 s, Andrade, k = 0.75)")

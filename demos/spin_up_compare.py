@@ -81,7 +81,7 @@ def spin_up(ws: float, t_end: float, stiffening: bool, out: Path, comm) -> dict:
     except RunFailed as err:  # e.g. the unstiffened deflection overflowing on a long run
         summary, note = None, str(err)
     header, data = read_csv(out / "probes.csv")
-    return {"plan": plan, "summary": summary, "note": note, "t": data[:, 0], "uy": data[:, header.index("tip_uy")]}
+    return {"plan": plan, "summary": summary, "note": note, "t": data[:, 0], "uy": data[:, header.index("beam_tip_uy")]}
 
 
 def main(argv=None) -> int:

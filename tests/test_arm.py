@@ -55,11 +55,11 @@ def test_rigid_limit(tmp_path):
     common = ("simulation.initial=\"quasi_static\"", "simulation.rho_inf=0.0")
     plan, _, soft = run_scene(tmp_path / "soft", *common)
     _, _, stiff = run_scene(tmp_path / "stiff", *common, "bodies.0.material.E=2.0e15")
-    ratio = np.abs(soft["tip_uy"]).max() / np.abs(stiff["tip_uy"]).max()
+    ratio = np.abs(soft["link_tip_uy"]).max() / np.abs(stiff["link_tip_uy"]).max()
     print(f"deflection ratio soft/stiff = {ratio:.1f}")
     assert ratio == pytest.approx(1e4, rel=0.02)
     Fx, Fy, tau = paper_link_rigid_values(stiff["t"], plan.bodies[0].motion)
-    for name, rigid in (("joint_Fx", Fx), ("joint_Fy", Fy), ("joint_torque", tau)):
+    for name, rigid in (("link_joint_Fx", Fx), ("link_joint_Fy", Fy), ("link_joint_torque", tau)):
         error = np.abs(stiff[name] - rigid).max() / np.abs(rigid).max()
         print(f"{name}: max deviation from rigid {error:.2e} of peak")
         assert error < 1e-3
@@ -81,7 +81,7 @@ def test_quasi_static_rotation_matches_static_fe_solution(tmp_path):
     theta = np.pi / 4 * (1 - np.cos(np.pi * series["t"] / T))
     g_body = [-9.81 * np.sin(theta), -9.81 * np.cos(theta)]
     reference = unit[0] * g_body[0] + unit[1] * g_body[1]
-    error = np.abs(series["tip_uy"] - reference).max() / np.abs(reference).max()
+    error = np.abs(series["link_tip_uy"] - reference).max() / np.abs(reference).max()
     print(f"quasi-static tip deflection: max deviation {100 * error:.3f} % of peak")
     assert error < 0.01
 
@@ -119,8 +119,8 @@ def test_joint_work_equals_energy_change(tmp_path):
     for dt in ("5e-5", "2.5e-5"):
         _, _, s = run_scene(tmp_path / dt, "simulation.rho_inf=1.0", f"simulation.dt={dt}",
                             "simulation.t_end=0.1")
-        balance = s["joint_work"] - (s["energy_total"] - s["energy_total"][0])
-        mismatch.append(np.abs(balance).max() / np.abs(s["joint_work"]).max())
+        balance = s["link_joint_work"] - (s["energy_total"] - s["energy_total"][0])
+        mismatch.append(np.abs(balance).max() / np.abs(s["link_joint_work"]).max())
     print(f"work-energy mismatch: {mismatch}")
     assert mismatch[1] < 2e-4
     assert 3.0 < mismatch[0] / mismatch[1] < 5.0
@@ -133,9 +133,9 @@ def test_two_seconds_of_the_paper_arm_balance_energy(tmp_path):
     _, summary, s = run_scene(tmp_path, "simulation.rho_inf=1.0", "simulation.dt=5e-5",
                               "simulation.t_end=2.0")
     assert summary["status"] == "ok" and summary["steps"] == 40000
-    balance = s["joint_work"] - (s["energy_total"] - s["energy_total"][0])
-    mismatch = np.abs(balance).max() / np.abs(s["joint_work"]).max()
-    print(f"2 s run: max |tip_uy| = {np.abs(s['tip_uy']).max():.4e} m, work-energy mismatch {mismatch:.2e}")
+    balance = s["link_joint_work"] - (s["energy_total"] - s["energy_total"][0])
+    mismatch = np.abs(balance).max() / np.abs(s["link_joint_work"]).max()
+    print(f"2 s run: max |tip_uy| = {np.abs(s['link_tip_uy']).max():.4e} m, work-energy mismatch {mismatch:.2e}")
     assert mismatch < 1e-4
 
 
@@ -170,8 +170,8 @@ def test_thermal_gradient_sag_matches_the_full_fe_solution(tmp_path):
     X = ufl.SpatialCoordinate(body.mesh)
     u = body.solve_static(body.eigenstrain_load_form(body.thermal_stress(400.0 - 293.15 - 2000.0 * X[1])))
     reference = body.tip_average(u)[1]
-    print(f"thermal tip deflection {s['tip_uy'][-1]:.6e} m, full FE {reference:.6e} m")
-    assert np.abs(s["tip_uy"] - reference).max() < 0.01 * abs(reference)
+    print(f"thermal tip deflection {s['link_tip_uy'][-1]:.6e} m, full FE {reference:.6e} m")
+    assert np.abs(s["link_tip_uy"] - reference).max() < 0.01 * abs(reference)
 
 
 def test_thermal_correction_mode_makes_free_thermal_bending_stress_free():
@@ -225,7 +225,7 @@ def test_temperature_from_a_file_equals_the_same_analytic_field(tmp_path, suffix
                                 f"bodies.0.temperature.file=\"{path}\"", "bodies.0.temperature.field=\"T\"")
     _, _, analytic = run_scene(tmp_path / "linear", *common, "bodies.0.temperature.kind=\"linear\"",
                                "bodies.0.temperature.value=400.0", "bodies.0.temperature.gradient=[30.0, -2000.0, 0.0]")
-    assert from_file["tip_uy"][-1] == pytest.approx(analytic["tip_uy"][-1], rel=1e-9)
+    assert from_file["link_tip_uy"][-1] == pytest.approx(analytic["link_tip_uy"][-1], rel=1e-9)
 
 
 def test_creep_phase_step_budget_is_exact(tmp_path):

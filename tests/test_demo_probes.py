@@ -1,9 +1,12 @@
 """Every demo scene, shortened, gives the probes stored before the one-body pipeline (issue 14).
 
 Reference: tests/references/demo_probes/NAME.npz, written by tests/references/demo_probes.py
-from the code as it was before the change (commit "Demo probe references"). Tolerance:
-every stored column to 1e-10 of its peak |value| (an all-zero column to 1e-10 of the
-largest peak of the same kind of quantity, so round-off noise does not fail it).
+from the code as it was before the change (commit ea5853a, Newton to rtol 1e-12).
+Tolerance: every stored column to 1e-10 of its peak |value| (a vector component that is
+round-off, below 1e-6 of its vector's peak, to 1e-16 of that peak: column_scales),
+except the trees' to 1e-9: the tree's Newton now has the Coriolis part of ∂R/∂u (the
+single link's had it), so it stops elsewhere within the stored run's tolerance (measured:
+≤ 4.2e-10 of a peak, in the small axial columns and reactions of branching_tree).
 Columns renamed since are mapped by RENAMED; a column that is new is not compared.
 """
 
@@ -11,10 +14,20 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from references.demo_probes import STORE, demo_names, run_demo
+from references.demo_probes import STORE, column_scales, demo_names, run_demo
 
 RTOL = 1e-10
-RENAMED: dict[str, dict[str, str]] = {}  # demo -> {stored column: current column}
+TREES_RTOL = 1e-9
+TREES = ("branching_tree", "spatial_arm", "two_link_arm")
+# The single-link demos' columns took the tree's names, prefixed by the body (issue 14).
+_LINK = {c: f"link_{c}" for c in ("tip_ux", "tip_uy", "joint_torque", "joint_Fx", "joint_Fy", "joint_work",
+                                  "creep_p_max")}
+_BEAM = {c: f"beam_{c}" for c in _LINK}
+RENAMED: dict[str, dict[str, str]] = {  # demo -> {stored column: current column}
+    **{name: _LINK for name in ("creep_sag", "hot_arm", "paper_arm", "paper_arm_p1mesh", "paper_arm_static",
+                                "paper_sim1", "paper_sim2", "paper_sim2_calibrated")},
+    "spin_up": _BEAM, "spin_up_linear": _BEAM,
+}
 
 
 @pytest.mark.parametrize("name", demo_names())
@@ -25,11 +38,11 @@ def test_demo_probes_equal_the_stored_references(name, tmp_path):
     header, now = run_demo(name, tmp_path)
     assert now.shape[0] == data.shape[0], f"{name}: {now.shape[0]} rows, stored {data.shape[0]}"
     rename = RENAMED.get(name, {})
-    peaks = np.abs(data).max(axis=0)
+    scales = column_scales(columns, data)
     for i, column in enumerate(columns):
         current = rename.get(column, column)
         assert current in header, f"{name}: stored column {column!r} is missing (now {header})"
-        kind = [j for j, c in enumerate(columns) if c.rsplit("_", 1)[0] == column.rsplit("_", 1)[0]]
-        scale = peaks[i] if peaks[i] > 0 else peaks[kind].max()
+        scale = scales[i]
         error = np.abs(now[:, header.index(current)] - data[:, i]).max()
-        assert error <= RTOL * scale + 1e-300, f"{name}.{column}: max deviation {error:.3e}, peak {scale:.3e}"
+        rtol = TREES_RTOL if name in TREES else RTOL
+        assert error <= rtol * scale + 1e-300, f"{name}.{column}: max deviation {error:.3e}, peak {scale:.3e}"

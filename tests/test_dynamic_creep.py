@@ -43,7 +43,7 @@ def test_held_cantilever_sags_like_the_fibre_beam_and_the_nodal_creep_phase(tmp_
     tmp_path = comm.bcast(tmp_path)
     coarse = "bodies.0.mesh.divisions=[20, 2]"  # the demo's [40, 4] halved: same errors, half the time
     summary, header, data = run_scene(SAG, tmp_path / "dynamic", *NO_FILES, coarse, comm=comm)
-    t, tip = data[:, 0], -data[:, header.index("tip_uy")]
+    t, tip = data[:, 0], -data[:, header.index("link_tip_uy")]
     g, L, b, h, rho = 9.81, 1.0, 0.01, 0.05, 7850.0
     fibre = cantilever_tip_creep(10.0 * g, L, b, h, 2.0e11, 4.0e-31, 3.0, t, w=rho * g * b * h)
     fibre_error = np.abs(tip - fibre).max() / fibre[-1]
@@ -54,12 +54,12 @@ def test_held_cantilever_sags_like_the_fibre_beam_and_the_nodal_creep_phase(tmp_
     creep_header, creep = read_csv(tmp_path / "nodal" / "creep.csv")
     nodal = -creep[:, creep_header.index("tip_uy")]
     nodal_error = np.abs(np.interp(creep[:, 0], t, tip) - nodal).max() / nodal[-1]
-    dyn = summary["dynamic_creep"]
+    dyn = summary["bodies"]["link"]["dynamic_creep"]
     print(f"tip sag {tip[0]:.4e} -> {tip[-1]:.4e} m (fibre {fibre[-1]:.4e}, nodal {nodal[-1]:.4e}); max deviation "
           f"{fibre_error:.2e} (fibre), {nodal_error:.2e} (nodal, {len(nodal) - 1} steps); "
           f"p_max {dyn['p_max_end']:.3e}; creep update {dyn['microseconds_per_step']:.0f} µs/step")
     assert tip[-1] > 1.5 * tip[0]  # it sags noticeably
-    assert dyn["p_max_start"] == 0.0 and dyn["p_max_end"] == pytest.approx(data[-1, header.index("creep_p_max")])
+    assert dyn["p_max_start"] == 0.0 and dyn["p_max_end"] == pytest.approx(data[-1, header.index("link_creep_p_max")])
     assert fibre_error < 0.02
     assert nodal_error < 0.02
 
@@ -77,10 +77,10 @@ def test_switched_on_creep_that_has_stopped_reproduces_the_frozen_creep_run(tmp_
     measured: bitwise)."""
     _, header, frozen = run_scene(None, tmp_path / "frozen", *ARM, *STOPPING)
     summary, header_on, on = run_scene(None, tmp_path / "on", *ARM, *STOPPING, "bodies.0.creep.during_dynamics=true")
-    assert header_on == header + ["creep_p_max"]
+    assert header_on == header + ["link_creep_p_max"]
     assert summary["bodies"]["link"]["correction_modes"] == 1  # the crept shape only
-    assert summary["dynamic_creep"]["p_max_start"] > 1e-5
-    assert summary["dynamic_creep"]["p_max_growth"] == 0.0
+    assert summary["bodies"]["link"]["dynamic_creep"]["p_max_start"] > 1e-5
+    assert summary["bodies"]["link"]["dynamic_creep"]["p_max_growth"] == 0.0
     peak = np.maximum(np.abs(frozen).max(axis=0), 1e-300)
     assert (np.abs(on[:, :-1] - frozen) / peak).max() < 1e-14
 
@@ -91,7 +91,7 @@ def test_zero_creep_law_reproduces_the_creepless_run(tmp_path):
     _, header, plain = run_scene(None, tmp_path / "plain", *ARM)
     summary, _, zero = run_scene(None, tmp_path / "zero", *ARM, "bodies.0.creep.law=\"expression\"",
                                  "bodies.0.creep.expression=\"0*sigma\"", "bodies.0.creep.during_dynamics=true")
-    assert summary["dynamic_creep"]["p_max_end"] == 0.0
+    assert summary["bodies"]["link"]["dynamic_creep"]["p_max_end"] == 0.0
     assert summary["bodies"]["link"]["correction_modes"] == 0
     peak = np.maximum(np.abs(plain).max(axis=0), 1e-300)
     assert (np.abs(zero[:, :-1] - plain) / peak).max() < 1e-14
@@ -109,7 +109,7 @@ def test_failed_creep_update_keeps_the_last_good_state(tmp_path):
     assert summary["status"] == "failed" and "FloatingPointError" in summary["error"]
     assert 0.029 <= summary["t_final"] < 0.03 and summary["steps"] == len(data) - 1
     assert data[-1, 0] == pytest.approx(summary["t_final"])
-    assert np.all(np.isfinite(data)) and summary["dynamic_creep"]["p_max_end"] > 0
+    assert np.all(np.isfinite(data)) and summary["bodies"]["link"]["dynamic_creep"]["p_max_end"] > 0
 
 
 @pytest.mark.parametrize("overrides, message", [

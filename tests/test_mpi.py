@@ -134,5 +134,5 @@ def test_two_ranks_give_the_serial_dynamic_creep(tmp_path):
     header, serial, parallel = both_series(tmp_path)
     deviation = probe_deviation(header, serial, parallel)
     print(deviation)
-    assert "creep_p_max" in header and serial[-1, header.index("creep_p_max")] > 0
+    assert "link_creep_p_max" in header and serial[-1, header.index("link_creep_p_max")] > 0
     assert max(deviation.values()) < 1e-8

@@ -28,7 +28,7 @@ def spin_up(tmp_path, ws, stiffening):
                  "output.xdmf=false", "output.plots=false"]
     run(build(schema.load(ROOT / "demos" / "spin_up.toml", overrides)), tmp_path, MPI.COMM_SELF, progress=False)
     header, data = read_csv(tmp_path / "probes.csv")
-    return data[:, 0], data[:, header.index("tip_uy")]
+    return data[:, 0], data[:, header.index("beam_tip_uy")]
 
 
 @pytest.mark.parametrize("ws", [4.0, 10.0])

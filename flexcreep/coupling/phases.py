@@ -25,6 +25,7 @@ from flexcreep.io.probes import ProbeSeries
 from flexcreep.materials.return_mapping import CreepState
 from flexcreep.materials.tensors import INPLANE
 from flexcreep.multibody.system import rotation_z
+from flexcreep.multibody.tree import axis_rotation, unit_vector
 
 
 class CreepPhaseFailed(RuntimeError):
@@ -55,11 +56,19 @@ def fe_eigenstrain(creep_strain: np.ndarray, model: str, nu: float) -> np.ndarra
     return eps
 
 
-def held_gravity_load(body, gravity, pose: float):
-    """The assembled gravity load on a link held at joint angle ``pose``."""
+def held_gravity_load(body, gravity, pose: float, axis=None):
+    """The assembled gravity load on a link on ground held at joint angle ``pose`` about
+    ``axis`` (inertial; None: +z)."""
     g = np.zeros(3)
     g[: len(gravity)] = gravity
-    return body.vector(body.gravity_form(rotation_z(pose).T @ g))
+    rotation = rotation_z(pose) if axis is None else axis_rotation(unit_vector(axis, "joint axis"), pose)
+    return body.vector(body.gravity_form(rotation.T @ g))
+
+
+def new_creep_state(plan, bridge, model: str) -> CreepState:
+    """The virgin creep state of a body plan at the points of ``bridge``."""
+    return CreepState(plan.model.material, plan.creep_law, bridge.n_points, model, k=plan.creep_k,
+                      name=f"{plan.name}.creep", modulus=bridge.modulus)
 
 
 def creep_phase(body, bridge, eigen, plan, phase, external, bcs=None, progress: bool = True) -> CreepResult:
@@ -67,8 +76,7 @@ def creep_phase(body, bridge, eigen, plan, phase, external, bcs=None, progress: 
     joint unless ``bcs`` are given); raise CreepPhaseFailed (history kept) on failure."""
     material = plan.model.material
     model = body.element_model
-    state = CreepState(material, plan.creep_law, bridge.n_points, model, k=plan.creep_k,
-                       name=f"{plan.name}.creep", modulus=bridge.modulus)
+    state = new_creep_state(plan, bridge, model)
     statics = NodalStatics(body, bridge, bcs)
     history = ProbeSeries([f"tip_u{c}" for c in "xyz"[: body.dim]] + ["p_max", "von_mises_max", "dt"])
     comm = body.comm

@@ -19,7 +19,14 @@ from mpi4py import MPI
 
 from flexcreep.coupling.dynamic_creep import DynamicCreep
 from flexcreep.coupling.eigenstrains import Eigenstrains
-from flexcreep.coupling.phases import CreepPhaseFailed, creep_increment_load, creep_phase, held_gravity_load
+from flexcreep.coupling.phases import (
+    CreepPhaseFailed,
+    CreepResult,
+    creep_increment_load,
+    creep_phase,
+    held_gravity_load,
+    new_creep_state,
+)
 from flexcreep.fem._compat import DOLFINX_VERSION
 from flexcreep.fem.body import BodyModel, FlexibleBody
 from flexcreep.fem.mesh import LinkGeometry, MeshSpec, link_mesh, msh_path
@@ -28,8 +35,10 @@ from flexcreep.io.probes import ProbeSeries
 from flexcreep.io.xdmf import BodyXDMF
 from flexcreep.materials.creep import CreepLaw
 from flexcreep.materials.thermal import TemperatureField
+from flexcreep.multibody.body import EigenstrainLoad
 from flexcreep.multibody.integrators import GeneralizedAlpha, State
 from flexcreep.multibody.motion import PrescribedAngle
+from flexcreep.multibody.reduced_body import ReducedBody
 from flexcreep.multibody.system import SwingingLink
 from flexcreep.multibody.tree import FreeSlide, Joint, Tree, TreeBody, spinning_eigenvalues
 
@@ -91,7 +100,7 @@ class RunPlan:
     plots: bool = True
     active_terms: dict[str, str] = field(default_factory=dict)  # term -> why it is active
     creep_phase: CreepPhasePlan | None = None
-    tree: bool = False  # several bodies, free or sliding joints, other axes: the tree path
+    fast_path: bool = True  # integrate a single driven link with SwingingLink (equal to the tree, faster)
 
 
 class RunFailed(RuntimeError):
@@ -126,41 +135,59 @@ def build_body(plan: BodyPlan, comm: MPI.Comm, timer: Timer) -> FlexibleBody:
     return body
 
 
-def probe_columns(dim: int, dynamic_creep: bool = False) -> list[str]:
-    tip = [f"tip_u{c}" for c in "xyz"[:dim]]
-    return tip + ["joint_torque", "joint_Fx", "joint_Fy", "energy_kinetic", "energy_strain",
-                  "energy_gravity", "energy_total", "joint_work"] + (["creep_p_max"] if dynamic_creep else [])
+@dataclass
+class BodyRun:
+    """One body through the per-body pipeline: mesh → operators → (creep phase) → correction
+    vectors → modes → its eigenstrain and creep provider (``eigen``, ``dynamic``), which own
+    their state; ``load`` is what the tree sees of them (multibody.body.EigenstrainLoad)."""
+
+    plan: BodyPlan
+    fe: FlexibleBody
+    reduced: ReducedBody
+    eigen: Eigenstrains
+    load: EigenstrainLoad | None
+    creep: CreepResult | None = None  # the end of its creep phase (or the elastic start of dynamic creep)
+    dynamic: DynamicCreep | None = None  # creep evolving with the dynamics
 
 
-def run(plan: RunPlan, out: Path, comm: MPI.Comm = MPI.COMM_WORLD, progress: bool = True) -> dict:
-    """Run the plan, write ``out``/summary.json, probes.csv, XDMF and plots; return the summary."""
-    out = Path(out)
-    if comm.rank == 0:
-        out.mkdir(parents=True, exist_ok=True)
-    comm.barrier()
-    timer = Timer()
-    t_start = time.perf_counter()
-    if plan.tree:
-        return _run_tree(plan, out, comm, progress, timer, t_start)
-    (bplan,) = plan.bodies
+def held_pose(plan: RunPlan, j: int) -> float | None:
+    """The joint angle at which body j is held for its creep phase, if the held static load
+    is its own weight alone (a body on ground without children; the first body's pose is the
+    scene's creep_phase.pose), else None: its load comes from the whole tree's statics."""
+    bplan = plan.bodies[j]
+    if bplan.parent >= 0 or any(b.parent == j for b in plan.bodies):
+        return None
+    if j == 0 and plan.creep_phase is not None:
+        return plan.creep_phase.pose
+    return bplan.motion.angle(0.0) if bplan.motion is not None else bplan.initial_angle
+
+
+def prepare_body(plan: RunPlan, j: int, comm: MPI.Comm, timer: Timer, out: Path, progress: bool) -> BodyRun:
+    """Body j of the plan through the per-body pipeline (BodyRun)."""
+    bplan = plan.bodies[j]
     body = build_body(bplan, comm, timer)
     material, model = bplan.model.material, body.element_model
-    creep = None
+    creep = fresh = None
     if bplan.creep_law is not None and (plan.creep_phase is not None or bplan.creep_during_dynamics):
-        # without a creep phase, dynamic creep starts from the elastic state at θ(0): a phase of length 0
-        phase = plan.creep_phase or CreepPhasePlan(0.0, bplan.motion.angle(0.0))
-        with timer.phase("creep phase"):
-            thermal = Eigenstrains(QuadratureBridge(body), material, model, bplan.temperature, bplan.thermal_shock,
-                                   alpha_table=bplan.model.alpha_table)
-            try:
-                external = held_gravity_load(body, plan.gravity, phase.pose)
-                creep = creep_phase(body, thermal.bridge, thermal, bplan, phase, external, progress=progress)
-            except CreepPhaseFailed as err:
-                if comm.rank == 0:
-                    err.history.write_csv(out / "creep.csv")
-                raise RunFailed(f"{plan.name}: {err}; the creep history so far is in {out / 'creep.csv'}") from None
-        if plan.creep_phase is not None and comm.rank == 0:
-            creep.history.write_csv(out / "creep.csv")
+        pose = held_pose(plan, j)
+        thermal = Eigenstrains(QuadratureBridge(body), material, model, bplan.temperature, bplan.thermal_shock,
+                               alpha_table=bplan.model.alpha_table)
+        if pose is None:  # dynamic creep from a fresh state (validation refuses a creep phase here)
+            fresh = new_creep_state(bplan, thermal.bridge, model)
+        else:
+            # without a creep phase, dynamic creep starts from the elastic state at the pose: a phase of length 0
+            phase = plan.creep_phase or CreepPhasePlan(0.0, pose)
+            history = out / ("creep.csv" if len(plan.bodies) == 1 else f"{bplan.name}.creep.csv")
+            with timer.phase("creep phase"):
+                try:
+                    external = held_gravity_load(body, plan.gravity, phase.pose, bplan.joint_axis)
+                    creep = creep_phase(body, thermal.bridge, thermal, bplan, phase, external, progress=progress)
+                except CreepPhaseFailed as err:
+                    if comm.rank == 0:
+                        err.history.write_csv(history)
+                    raise RunFailed(f"{plan.name}: {err}; the creep history so far is in {history}") from None
+            if plan.creep_phase is not None and comm.rank == 0:
+                creep.history.write_csv(history)
     with timer.phase("assembly"):
         corrections = []
         if bplan.temperature is not None and bplan.thermal_correction:
@@ -177,79 +204,177 @@ def run(plan: RunPlan, out: Path, comm: MPI.Comm = MPI.COMM_WORLD, progress: boo
         eigen = Eigenstrains(QuadratureBridge(body), material, model, bplan.temperature, bplan.thermal_shock,
                              frozen=None if creep is None else creep.eigenstrain, alpha_table=bplan.model.alpha_table)
     dynamic = None
-    if creep is not None and bplan.creep_during_dynamics:
-        dynamic = DynamicCreep(creep.state, eigen, creep.t_final)
+    if bplan.creep_during_dynamics and (creep is not None or fresh is not None):
+        dynamic = DynamicCreep(fresh if creep is None else creep.state, eigen, 0.0 if creep is None else creep.t_final)
     load = None
     if eigen.active:
-        load = eigen.load(0.0) if eigen.steady and dynamic is None else eigen.load
-    system = SwingingLink(reduced, bplan.motion, plan.gravity, load)
+        load = EigenstrainLoad(eigen.load(0.0) if eigen.steady and dynamic is None else eigen.load)
+    return BodyRun(bplan, body, reduced, eigen, load, creep, dynamic)
+
+
+def tree_bodies(plan: RunPlan, bodies: list[BodyRun]) -> list[TreeBody]:
+    """The TreeBody records of the plan's bodies: joints, attachments, eigenstrain loads."""
+    out = []
+    for b in bodies:
+        bplan = b.plan
+        joint = (Joint(prescribed=bplan.motion, axis=bplan.joint_axis) if bplan.motion is not None
+                 else replace(bplan.free_joint, axis=bplan.joint_axis))
+        if bplan.slide is not None:
+            joint.slide, joint.slide_axis = bplan.slide, bplan.slide_axis
+        if bplan.parent < 0:
+            out.append(TreeBody(b.reduced, joint, eigenstrain=b.load))
+        else:
+            parent, geometry = bodies[bplan.parent].reduced, plan.bodies[bplan.parent].geometry
+            out.append(TreeBody(b.reduced, joint, parent=bplan.parent, attach=np.array([geometry.length, 0, 0]),
+                                attach_displacement=parent.probes["tip"],
+                                attach_rotation=parent.probes["tip_rotation"], eigenstrain=b.load))
+    return out
+
+
+def multibody_system(plan: RunPlan, records: list[TreeBody]):
+    """The tree of the bodies, or its proven fast path (SwingingLink.of_tree) where it fits."""
+    link = SwingingLink.of_tree(records, plan.gravity) if plan.fast_path else None
+    return link if link is not None else Tree(records, plan.gravity)
+
+
+class Probes:
+    """The one probe schema of every scene, per body ``B``: ``B_tip_ux, B_tip_uy[, B_tip_uz]``
+    (mean tip-face displacement, body frame; none for a rigid body), ``B_angle`` (joint
+    angle), ``B_slide`` (a free slide's ζ), ``B_joint_torque`` (about the joint axis) and
+    ``B_joint_Fx, B_joint_Fy[, B_joint_Fz]`` (the joint's force on the body and all it
+    carries, body frame); then ``energy_kinetic, energy_strain, energy_gravity,
+    energy_springs, energy_total`` of the whole tree; then per body on a prescribed joint
+    ``B_joint_work`` (the drive torque's work ∫τθ̇ dt, trapezoidal) and per body creeping in the
+    dynamics ``B_creep_p_max`` (its largest equivalent creep strain)."""
+
+    ENERGIES = ("kinetic", "strain", "gravity", "springs")
+
+    def __init__(self, plan: RunPlan, bodies: list[BodyRun], system):
+        self.plan, self.bodies, self.system = plan, bodies, system
+        columns = []
+        for j, b in enumerate(bodies):
+            d, name = b.fe.dim, b.plan.name
+            tip = 0 if b.reduced.rigid else d
+            columns += [f"{name}_tip_u{c}" for c in "xyz"[:tip]] + [f"{name}_angle"]
+            columns += [f"{name}_slide"] if j in system.slide_index else []
+            columns += [f"{name}_joint_torque"] + [f"{name}_joint_F{c}" for c in "xyz"[:d]]
+        columns += [f"energy_{e}" for e in self.ENERGIES] + ["energy_total"]
+        columns += [f"{b.plan.name}_joint_work" for b in bodies if b.plan.motion is not None]
+        columns += [f"{b.plan.name}_creep_p_max" for b in bodies if b.dynamic is not None]
+        self.series = ProbeSeries(columns)
+        self.work = np.zeros(len(bodies))
+        self._power = None
+
+    def record(self, s: State) -> None:
+        system = self.system
+        frames, loads, energy = system.probe_state(s.t, s.q, s.v, s.qdd)
+        power = np.array([torque * b.plan.motion.rate(s.t) if b.plan.motion is not None else 0.0
+                          for b, (_, torque) in zip(self.bodies, loads)])
+        if self._power is not None:
+            self.work += 0.5 * (power + self._power) * self.plan.dt
+        self._power = power
+        values = []
+        for j, (b, (theta, _, _), (force, torque)) in enumerate(zip(self.bodies, frames, loads)):
+            d = b.fe.dim
+            tip = 0 if b.reduced.rigid else d
+            values += [*(b.reduced.probes["tip"][:tip] @ s.q[system.modal_index[j]]), theta]
+            if j in system.slide_index:
+                values.append(s.q[system.slide_index[j]])
+            values += [torque, *force[:d]]
+        values += [energy[e] for e in self.ENERGIES] + [sum(energy.values())]
+        values += [w for b, w in zip(self.bodies, self.work) if b.plan.motion is not None]
+        values += [b.dynamic.p_max for b in self.bodies if b.dynamic is not None]
+        self.series.record(s.t, values)
+
+
+def run(plan: RunPlan, out: Path, comm: MPI.Comm = MPI.COMM_WORLD, progress: bool = True) -> dict:
+    """Run the plan, write ``out``/summary.json, probes.csv, XDMF and plots; return the summary.
+    Every scene takes the same way: each body through prepare_body, the bodies into one tree
+    (multibody.tree, or its fast path), one time loop, one probe schema (Probes)."""
+    out = Path(out)
+    if comm.rank == 0:
+        out.mkdir(parents=True, exist_ok=True)
+    comm.barrier()
+    timer = Timer()
+    t_start = time.perf_counter()
+    bodies = [prepare_body(plan, j, comm, timer, out, progress) for j in range(len(plan.bodies))]
+    system = multibody_system(plan, tree_bodies(plan, bodies))
+    q0, u0 = np.zeros(system.n), np.zeros(system.n)
+    for j, i in system.joint_index.items():
+        q0[i], u0[i] = plan.bodies[j].initial_angle, plan.bodies[j].initial_rate
+    for j, i in system.slide_index.items():
+        q0[i], u0[i] = plan.bodies[j].initial_slide, plan.bodies[j].initial_slide_rate
+    q0 = system.initial_coordinates(plan.initial, 0.0, q0, u0)
     integrator = GeneralizedAlpha(plan.rho_inf, plan.dt, rtol=plan.newton_rtol)
-    n = reduced.n_modes
-    q0 = system.initial_deflection(plan.initial, 0.0)
-    state = integrator.initial_state(system, 0.0, q0, np.zeros(n))
-    tip = reduced.probes["tip"][: body.dim]
-    series = ProbeSeries(probe_columns(body.dim, dynamic is not None))
-    work = 0.0
-    power_prev = None
+    state = integrator.initial_state(system, 0.0, q0, u0)
+    probes = Probes(plan, bodies, system)
 
-    def record(s: State):
-        nonlocal work, power_prev
-        d = system.diagnostics(s.t, s.q, s.v, s.qdd)
-        power = d.joint_torque * bplan.motion.rate(s.t)
-        if power_prev is not None:
-            work += 0.5 * (power + power_prev) * plan.dt
-        power_prev = power
-        series.record(s.t, [*(tip @ s.q), d.joint_torque, d.joint_force[0], d.joint_force[1],
-                            d.kinetic, d.strain, d.gravity, d.energy, work] + ([dynamic.p_max] if dynamic else []))
-
-    cell_fields = (("von_mises",) + (("temperature",) if bplan.temperature is not None else ())
-                   + (("creep_strain",) if creep is not None else ()))
-    writer = BodyXDMF(body, out / f"{bplan.name}.xdmf", eigen.bridge, cell_fields) if plan.xdmf else None
+    writers = []
+    if plan.xdmf:
+        for b in bodies:
+            fields = (("von_mises",) + (("temperature",) if b.plan.temperature is not None else ())
+                      + (("creep_strain",) if b.creep is not None or b.dynamic is not None else ()))
+            writers.append(BodyXDMF(b.fe, out / f"{b.plan.name}.xdmf", b.eigen.bridge, fields))
 
     def write(s: State):
-        fields = {"von_mises": eigen.von_mises(s.t, s.q)}
-        if bplan.temperature is not None:
-            fields["temperature"] = eigen.temperature_at(s.t)
-        if creep is not None:
-            fields["creep_strain"] = creep.state.p
-        writer.write(s.t, s.q, system.frame(s.t).rotation, fields)
+        for j, (b, writer, (_, A, R)) in enumerate(zip(bodies, writers, system.frames(s.t, s.q, s.v))):
+            eta = s.q[system.modal_index[j]]
+            fields = {"von_mises": b.eigen.von_mises(s.t, eta)}
+            if b.plan.temperature is not None:
+                fields["temperature"] = b.eigen.temperature_at(s.t)
+            if b.dynamic is not None or b.creep is not None:
+                fields["creep_strain"] = (b.creep.state if b.dynamic is None else b.dynamic.state).p
+            writer.write(s.t, eta, A, fields, origin=R)
+
+    creeping = [(j, b.dynamic) for j, b in enumerate(bodies) if b.dynamic is not None]
 
     def advance(s: State):
         with timer.phase("dynamic creep"):
-            dynamic.advance(s.t, s.q)
+            for j, dynamic in creeping:
+                dynamic.advance(s.t, s.q[system.modal_index[j]])
 
     try:
-        state, steps_done, error = _time_loop(plan, integrator, system, state, record,
-                                              write if writer else None, timer, progress, comm,
-                                              advance if dynamic else None)
+        state, steps_done, error = _time_loop(plan, integrator, system, state, probes.record,
+                                              write if writers else None, timer, progress, comm,
+                                              advance if creeping else None)
     finally:
-        if writer:
+        for writer in writers:
             writer.close()
-    summary = _summary(plan, comm, timer, t_start, state, steps_done, error, series, {
-        bplan.name: {
-            "modes": n,
-            "correction_modes": reduced.n_corrections,
-            "frequencies_hz": reduced.frequencies_hz.tolist(),
-            "mass_kg": reduced.mass,
-            "mesh": str(msh_path(bplan.geometry, bplan.mesh)),
-            "dofs": body.V.dofmap.index_map.size_global * body.V.dofmap.index_map_bs,
-        }
-    })
+    summary = _summary(plan, comm, timer, t_start, state, steps_done, error, probes.series,
+                       {b.plan.name: _body_summary(plan, b, timer, steps_done) for b in bodies})
+    modes = sum(b.reduced.n_modes for b in bodies)
+    kind = "SwingingLink" if isinstance(system, SwingingLink) else "Tree"
+    summary["system"] = kind
+    title = f"{plan.name}: {len(bodies)} bod{'y' if len(bodies) == 1 else 'ies'}, {modes} modes, dt = {plan.dt:g} s"
+    return _finish(out, plan, summary, probes.series, comm, title)
+
+
+def _body_summary(plan: RunPlan, b: BodyRun, timer: Timer, steps_done: int) -> dict:
+    bplan, red = b.plan, b.reduced
+    entry = {
+        "modes": red.n_modes, "correction_modes": red.n_corrections,
+        "frequencies_hz": red.frequencies_hz.tolist(), "mass_kg": red.mass,
+        "mesh": str(msh_path(bplan.geometry, bplan.mesh)),
+        "parent": "ground" if bplan.parent < 0 else plan.bodies[bplan.parent].name,
+        "joint": "prescribed" if bplan.motion is not None else "free", "axis": bplan.joint_axis.tolist(),
+        "dofs": b.fe.V.dofmap.index_map.size_global * b.fe.V.dofmap.index_map_bs,
+    }
+    dynamic, creep = b.dynamic, b.creep
     if dynamic is not None:
-        summary["dynamic_creep"] = {
+        entry["dynamic_creep"] = {
             "p_max_start": dynamic.p_max_start, "p_max_end": dynamic.p_max,
             "p_max_growth": dynamic.p_max - dynamic.p_max_start, "creep_time_start_s": dynamic.start,
             "law": type(bplan.creep_law).__name__, "k": bplan.creep_k,
             "microseconds_per_step": 1e6 * timer.seconds.get("dynamic creep", 0.0) / max(steps_done, 1),
         }
     if plan.creep_phase is not None and creep is not None:
-        summary["creep_phase"] = {
+        entry["creep_phase"] = {
             "duration_s": plan.creep_phase.duration, "pose_rad": plan.creep_phase.pose,
             "steps": creep.steps, "rejected_steps": creep.rejected,
             "final": dict(zip(creep.history.columns, creep.history.data[-1, 1:].tolist())),
             "law": type(bplan.creep_law).__name__, "k": bplan.creep_k,
         }
-    return _finish(out, plan, summary, series, comm, f"{plan.name}: {n} modes, dt = {plan.dt:g} s")
+    return entry
 
 
 def _time_loop(plan, integrator, system, state, record, write, timer, progress, comm, advance=None):
@@ -319,117 +444,33 @@ def _finish(out, plan, summary, series, comm, title) -> dict:
     return summary
 
 
-def build_tree_bodies(plan: RunPlan, comm: MPI.Comm, timer: Timer):
-    """The finite-element bodies of a tree plan, their reductions and their TreeBody records."""
-    fe, reduced, tree_bodies = [], [], []
-    for bplan in plan.bodies:
-        body = build_body(bplan, comm, timer)
-        with timer.phase("assembly"):
-            if bplan.correction_states:
-                body.add_static_corrections([body.unit_load_form(s) for s in bplan.correction_states])
-            red = body.reduce(bplan.n_modes, bplan.stiffening_states)
-        fe.append(body)
-        reduced.append(red)
-        joint = (Joint(prescribed=bplan.motion, axis=bplan.joint_axis) if bplan.motion is not None
-                 else replace(bplan.free_joint, axis=bplan.joint_axis))
-        if bplan.slide is not None:
-            joint.slide, joint.slide_axis = bplan.slide, bplan.slide_axis
-        if bplan.parent < 0:
-            tree_bodies.append(TreeBody(red, joint))
-        else:
-            parent, geometry = reduced[bplan.parent], plan.bodies[bplan.parent].geometry
-            tree_bodies.append(TreeBody(red, joint, parent=bplan.parent, attach=np.array([geometry.length, 0, 0]),
-                                        attach_displacement=parent.probes["tip"],
-                                        attach_rotation=parent.probes["tip_rotation"]))
-    return fe, reduced, tree_bodies
-
-
-def _run_tree(plan: RunPlan, out: Path, comm: MPI.Comm, progress: bool, timer: Timer, t_start: float) -> dict:
-    """Several bodies, free or sliding joints or other axes: Kane's equations of the tree
-    (multibody.tree)."""
-    fe, reduced, tree_bodies = build_tree_bodies(plan, comm, timer)
-    tree = Tree(tree_bodies, plan.gravity)
-    q0, u0 = np.zeros(tree.n), np.zeros(tree.n)
-    for j, i in tree.joint_index.items():
-        q0[i], u0[i] = plan.bodies[j].initial_angle, plan.bodies[j].initial_rate
-    for j, i in tree.slide_index.items():
-        q0[i], u0[i] = plan.bodies[j].initial_slide, plan.bodies[j].initial_slide_rate
-    integrator = GeneralizedAlpha(plan.rho_inf, plan.dt, rtol=plan.newton_rtol)
-    state = integrator.initial_state(tree, 0.0, q0, u0)
-    names = [b.name for b in plan.bodies]
-    dims = [body.dim for body in fe]
-    tips = [0 if red.rigid else d for red, d in zip(reduced, dims)]  # deflection columns: none if rigid
-    slides = [j in tree.slide_index for j in range(len(names))]  # a free slide: its ζ is a column
-    columns = [f"{n}_{c}" for n, d, tip, slide in zip(names, dims, tips, slides)
-               for c in [*probe_columns(tip)[:tip], "angle", *(["slide"] if slide else []), "joint_torque",
-                         *(f"joint_F{a}" for a in "xyz"[:d])]]
-    energies = ("kinetic", "strain", "gravity", "springs")
-    series = ProbeSeries(columns + [f"energy_{e}" for e in energies] + ["energy_total"])
-
-    def record(s: State):
-        kin = tree.kinematics(s.t, s.q, s.v)
-        reactions = tree.joint_reactions(s.t, s.q, s.v, s.qdd, kin)  # body frames, about the joints
-        values = []
-        for j, (red, d, tip, tree_body) in enumerate(zip(reduced, dims, tips, tree_bodies)):
-            values += [*(red.probes["tip"][:tip] @ s.q[tree.modal_index[j]]), kin[j]["theta"]]
-            if slides[j]:
-                values.append(s.q[tree.slide_index[j]])
-            force, moment = reactions[j]
-            values += [tree_body.joint.axis @ moment, *force[:d]]
-        energy = tree.energies(s.t, s.q, s.v, kin)
-        series.record(s.t, values + [energy[e] for e in energies] + [sum(energy.values())])
-
-    writers = []
-    if plan.xdmf:
-        writers = [BodyXDMF(body, out / f"{b.name}.xdmf") for body, b in zip(fe, plan.bodies)]
-
-    def write(s: State):
-        kin = tree.kinematics(s.t, s.q, s.v)
-        for j, writer in enumerate(writers):
-            writer.write(s.t, s.q[tree.modal_index[j]], kin[j]["A"], origin=kin[j]["R"])
-
-    try:
-        state, steps_done, error = _time_loop(plan, integrator, tree, state, record, write if writers else None,
-                                              timer, progress, comm)
-    finally:
-        for writer in writers:
-            writer.close()
-    summary = _summary(plan, comm, timer, t_start, state, steps_done, error, series, {
-        b.name: {"modes": red.n_modes, "correction_modes": red.n_corrections,
-                 "frequencies_hz": red.frequencies_hz.tolist(), "mass_kg": red.mass,
-                 "parent": "ground" if b.parent < 0 else names[b.parent],
-                 "joint": "prescribed" if b.motion is not None else "free", "axis": tree_body.joint.axis.tolist(),
-                 "dofs": body.V.dofmap.index_map.size_global * body.V.dofmap.index_map_bs}
-        for b, red, body, tree_body in zip(plan.bodies, reduced, fe, tree_bodies)
-    })
-    return _finish(out, plan, summary, series, comm, f"{plan.name}: tree of {len(names)} bodies, dt = {plan.dt:g} s")
-
-
 def frequencies(plan: RunPlan, comm: MPI.Comm = MPI.COMM_WORLD, spins=()) -> dict[str, dict]:
     """Clamped-interface natural frequencies [Hz] of each body, and for each spin Ω [rad/s]
     in ``spins`` the frequencies linearised about that steady spin (growth rates of
-    divergent modes apart): per body on its own joint for a single link (with the
-    centrifugal K_σ when it has geometric stiffening), and for a tree those of the whole
-    tree spinning about its first joint (entry ``"tree"``; multibody.tree.spinning_eigenvalues)."""
+    divergent modes apart): for a single link on its own joint (per body, with the
+    centrifugal K_σ when it has geometric stiffening: SwingingLink.spinning_eigenvalues), and
+    for a tree those of the whole tree spinning about its first joint (entry ``"tree"``;
+    multibody.tree.spinning_eigenvalues)."""
     timer = Timer()
-    result = {}
-    if plan.tree:
-        fe, _, tree_bodies = build_tree_bodies(plan, comm, timer)
-        for bplan, body in zip(plan.bodies, fe):
-            result[bplan.name] = {"frequencies_hz": (body.omegas / (2 * np.pi)).tolist()}
-        if len(spins):
-            result["tree"] = {"frequencies_hz": [], "system": True,
-                              "spin": [_spin_point(spin, spinning_eigenvalues(tree_bodies, float(spin)))
-                                       for spin in spins]}
-        return result
+    result, records = {}, []
     for bplan in plan.bodies:
         body = build_body(bplan, comm, timer)
-        entry = {"frequencies_hz": (body.omegas / (2 * np.pi)).tolist()}
-        if len(spins) and bplan.n_modes:  # a rigid body has no frequencies at any spin
-            states = ("omega_z2",) if bplan.geometric_stiffening else ()
-            system = SwingingLink(body.reduce(bplan.n_modes, states), bplan.motion, np.zeros(3))
-            entry["spin"] = [_spin_point(spin, system.spinning_eigenvalues(float(spin))) for spin in spins]
-        result[bplan.name] = entry
+        result[bplan.name] = {"frequencies_hz": (body.omegas / (2 * np.pi)).tolist()}
+        if len(spins):
+            if bplan.correction_states:
+                body.add_static_corrections([body.unit_load_form(s) for s in bplan.correction_states])
+            records.append(BodyRun(bplan, body, body.reduce(bplan.n_modes, bplan.stiffening_states), None, None))
+    if not len(spins):
+        return result
+    bodies = tree_bodies(plan, records)
+    link = SwingingLink.of_tree(bodies, np.zeros(3)) if plan.fast_path else None
+    if link is not None:
+        if link.n:  # a rigid body has no frequencies at any spin
+            result[plan.bodies[0].name]["spin"] = [_spin_point(spin, link.spinning_eigenvalues(float(spin)))
+                                                   for spin in spins]
+        return result
+    result["tree"] = {"frequencies_hz": [], "system": True,
+                      "spin": [_spin_point(spin, spinning_eigenvalues(bodies, float(spin))) for spin in spins]}
     return result
 
 

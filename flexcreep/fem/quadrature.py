@@ -49,7 +49,8 @@ class QuadratureBridge:
         # Young's modulus at the points where it varies over the body (the body's field), else None
         self.modulus = None if body.modulus is None else at_points(body.modulus, 1)[:, 0]
         ncomp = 3 if self.dim == 2 else 6
-        self.strain_modes = np.array([at_points(voigt_strain(phi, self.dim), ncomp) for phi in body.modes])
+        self.strain_modes = np.array([at_points(voigt_strain(phi, self.dim), ncomp) for phi in body.modes]
+                                     ).reshape(len(body.modes), self.weights.size, ncomp)  # (0, N, ncomp) if rigid
 
     @property
     def n_points(self) -> int:

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from flexcreep.multibody.body import EigenstrainLoad
 from flexcreep.multibody.reduced_body import ReducedBody
 from flexcreep.multibody.stiffening import GENERAL_STATES, coefficients
 
@@ -54,11 +55,14 @@ class JointLoads:
 
 
 class ModalBodyTerms:
-    """Precomputed contractions of a ReducedBody's invariants for fast per-step terms."""
+    """The modal body of the body contract (multibody.body.BodyTerms): precomputed
+    contractions of a ReducedBody's invariants for fast per-step terms, and its eigenstrain
+    load Φᵀ f_T (None: none)."""
 
-    def __init__(self, body: ReducedBody):
+    def __init__(self, body: ReducedBody, eigenstrain: EigenstrainLoad | None = None):
         n = body.n_modes
         self.body = body
+        self.eigenstrain = eigenstrain
         self.n = n
         self.M = body.M
         self.K = body.K
@@ -131,8 +135,16 @@ class ModalBodyTerms:
         cross = 2.0 * np.sum(w_tilde * (Wd @ deta).T)  # 2 Σ ω̃_ab ∫ w_b (Φη̇)_a
         return 0.5 * (rot + cross + deta @ self.M @ deta)
 
-    def strain_energy(self, eta) -> float:
-        return 0.5 * eta @ self.K @ eta
+    def generalized_load(self, t: float) -> np.ndarray | None:
+        """Φᵀ f_T(t) of the eigenstrains (None without)."""
+        return None if self.eigenstrain is None else self.eigenstrain(t)
+
+    def strain_energy(self, eta, t: float = 0.0) -> float:
+        """½ηᵀKη − f_T·η: with eigenstrains, ½∫(ε − ε*)ᵀD(ε − ε*) dV up to a constant."""
+        energy = 0.5 * eta @ self.K @ eta
+        if self.eigenstrain is not None:
+            energy -= self.eigenstrain(t) @ eta
+        return energy
 
     def gravity_energy(self, frame: FrameMotion, g_inertial, eta) -> float:
         """−g · A ∫ w dm (joint at the inertial origin)."""

@@ -3,6 +3,10 @@
 The generalized speeds are the joint rate θ̇ (prescribed, so its Kane equation yields
 the joint torque) and the elastic rates η̇ (free). The joint rotates the body frame
 about the inertial z axis: A = R_z(θ), ω = α/θ̈ = θ̇ e_z, a_O = 0.
+
+It is the fast path of a one-body tree (multibody.tree.Tree) that is such a link: the run
+pipeline builds the tree and integrates this instead where ``SwingingLink.of_tree`` finds
+it fits; both give the same probes (tests/test_fast_path.py).
 """
 
 from __future__ import annotations
@@ -12,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from flexcreep.multibody.body import EigenstrainLoad
 from flexcreep.multibody.floating_frame import FrameMotion, ModalBodyTerms, skew
 from flexcreep.multibody.motion import PrescribedAngle
 from flexcreep.multibody.reduced_body import ReducedBody
@@ -50,11 +55,13 @@ class SwingingLink:
 
     def __init__(self, body: ReducedBody, motion: PrescribedAngle, gravity: np.ndarray, eigenstrain_load=None):
         """``eigenstrain_load``: the modal load Φᵀ f_T of thermal/creep eigenstrains (Eq. 85),
-        a constant (n,) array or a function of t returning one; None for none."""
+        an EigenstrainLoad, a constant (n,) array or a function of t returning one; None for none."""
         self.body = body
+        if eigenstrain_load is not None and not isinstance(eigenstrain_load, EigenstrainLoad):
+            eigenstrain_load = EigenstrainLoad(eigenstrain_load)
         self.eigenstrain_load = eigenstrain_load
-        self._f_T_at = None  # (t, Φᵀ f_T(t)) of the last evaluation of a time-dependent load
-        self.terms = ModalBodyTerms(body)
+        self.terms = ModalBodyTerms(body, eigenstrain_load)
+        self.modal_index, self.joint_index, self.slide_index = {0: np.arange(body.n_modes)}, {}, {}
         self.motion = motion
         self.gravity = np.zeros(3)
         self.gravity[: len(gravity)] = gravity
@@ -99,14 +106,8 @@ class SwingingLink:
         return R, self.terms.M, damping, stiff
 
     def eigenstrain_force(self, t: float) -> np.ndarray:
-        """Φᵀ f_T at t; a time-dependent load is evaluated once per time (the Newton
-        iterations and the probes of a step share it)."""
-        f_T = self.eigenstrain_load
-        if not callable(f_T):
-            return f_T
-        if self._f_T_at is None or self._f_T_at[0] != t:
-            self._f_T_at = (t, f_T(t))
-        return self._f_T_at[1]
+        """Φᵀ f_T at t (evaluated once per time: see EigenstrainLoad)."""
+        return self.eigenstrain_load(t)
 
     def static_gravity_deflection(self, t: float) -> np.ndarray:
         """η of the static equilibrium at the pose θ(t) under gravity and the eigenstrain
@@ -144,11 +145,8 @@ class SwingingLink:
         raise ValueError(f"simulation.initial = {kind!r}: need rest, static_gravity or quasi_static")
 
     def strain_energy(self, t, q) -> float:
-        """½ηᵀKη − f_T·η: with eigenstrains, ½∫(ε − ε*)ᵀD(ε − ε*) dV up to a constant."""
-        energy = 0.5 * (q @ self.body.K @ q)
-        if self.eigenstrain_load is not None:
-            energy -= self.eigenstrain_force(t) @ q
-        return energy
+        """½ηᵀKη − f_T·η (ModalBodyTerms.strain_energy)."""
+        return self.terms.strain_energy(q, t)
 
     def diagnostics(self, t, q, v, qdd) -> Diagnostics:
         """Joint loads and energies from the same unit-rate matrices (no 4-index work).
@@ -177,6 +175,37 @@ class SwingingLink:
             strain=self.strain_energy(t, q),
             gravity=-(g_body @ first),
         )
+
+
+    # -- the fast path of a one-body tree ---------------------------------------------------------
+    @classmethod
+    def of_tree(cls, bodies: list, gravity: np.ndarray) -> SwingingLink | None:
+        """This link for a tree of TreeBody ``bodies`` that is one, else None: a single body on a prescribed joint
+        about +z to ground, without a slide. It then integrates the same equations as the tree
+        (tests/test_fast_path.py: probes equal to 1e-12 of their peaks), several times faster
+        (benchmarks/core.py), and offers the tree's run interface (frames, probe_state,
+        initial_coordinates) with the same layout of q (the modal coordinates)."""
+        if len(bodies) != 1:
+            return None
+        b = bodies[0]
+        joint = b.joint
+        general = set(b.body.K_sigma) - {"alpha_z", "omega_z2", "a_x", "a_y", "a_z"}
+        if (joint.free or joint.slide is not None or not np.array_equal(joint.axis, _Z) or np.any(b.attach)
+                or general):
+            return None
+        return cls(b.body, joint.prescribed, gravity, b.eigenstrain)
+
+    def frames(self, t, q, u) -> list[tuple[float, np.ndarray, np.ndarray]]:
+        return [(self.motion.angle(t), rotation_z(self.motion.angle(t)), np.zeros(3))]
+
+    def probe_state(self, t, q, u, udot):
+        """As Tree.probe_state: frames, the joint's force and torque, energies."""
+        d = self.diagnostics(t, q, u, udot)
+        energies = {"kinetic": d.kinetic, "strain": d.strain, "gravity": d.gravity, "springs": 0.0}
+        return self.frames(t, q, u), [(d.joint_force, d.joint_torque)], energies
+
+    def initial_coordinates(self, kind: str, t: float, q: np.ndarray, u: np.ndarray) -> np.ndarray:
+        return self.initial_deflection(kind, t)
 
 
 def quadratic_eigenvalues(M: np.ndarray, C: np.ndarray, K: np.ndarray) -> np.ndarray:

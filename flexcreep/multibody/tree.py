@@ -37,10 +37,11 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from flexcreep.multibody.body import EigenstrainLoad
 from flexcreep.multibody.floating_frame import FrameMotion, ModalBodyTerms, skew
 from flexcreep.multibody.motion import PrescribedAngle
 from flexcreep.multibody.reduced_body import ReducedBody
@@ -164,6 +165,7 @@ class TreeBody:
     # (3, n_parent) Ψ_P, the small rotation vector per mode; a 1-D (n_parent,) array is the
     # z row of a planar parent
     attach_rotation: np.ndarray | None = None
+    eigenstrain: EigenstrainLoad | None = None  # Φᵀ f_T(t) of its thermal and creep strains
 
 
 class Tree:
@@ -189,7 +191,7 @@ class Tree:
                                  f"must be (3, {n_p}), one column per mode of the parent")
             self.attach_maps.append((Phi, Psi))
         self.bodies = bodies
-        self.terms = [ModalBodyTerms(b.body) for b in bodies]
+        self.terms = [ModalBodyTerms(b.body, b.eigenstrain) for b in bodies]
         self.gravity = np.zeros(3)
         self.gravity[: len(gravity)] = gravity
         # index map of the generalized speeds: free joint angles, free slides, modal coordinates
@@ -294,6 +296,7 @@ class Tree:
         kin = self.kinematics(t, q, u)
         R = np.zeros(self.n)
         M = np.zeros((self.n, self.n))
+        Cu = np.zeros((self.n, self.n))
         Kq = np.zeros((self.n, self.n))
         frames, own_loads = [], []
         for j, (k, terms) in enumerate(zip(kin, self.terms)):
@@ -304,13 +307,17 @@ class Tree:
             g_body = At @ self.gravity
             moments = terms.deformed_moments(eta)
             loads = terms.joint_loads(frame, g_body, eta, deta, ddeta, moments)
-            Q, _, _, stiff = terms.elastic_equation(frame, g_body, eta, deta, ddeta)
+            Q, _, gyro, stiff = terms.elastic_equation(frame, g_body, eta, deta, ddeta)
+            applied = terms.generalized_load(t)
+            if applied is not None:
+                Q = Q - applied
             T = np.zeros((6 + terms.n, self.n))  # rows: a_O, α (body frame), η̈_j
             T[:3] = At @ k["Jv"]
             T[3:6] = At @ k["Jw"]
             T[6:, idx] = np.eye(terms.n)
             R += T.T @ np.concatenate([loads.force, loads.moment, Q])
             M += T.T @ self.body_mass(j, moments) @ T
+            Cu[idx, idx] += gyro  # 2 ∫Φᵀ ω̃ Φ dm: the Coriolis part of ∂R/∂u
             Kq[idx, idx] += stiff
             frames.append((frame, g_body))
             own_loads.append(loads)
@@ -324,7 +331,7 @@ class Tree:
             slide = self.bodies[j].joint.slide
             R[i] -= slide.force(t, q[i], u[i])
             Kq[i, i] += slide.stiffness
-        return R, M, np.zeros_like(M), Kq
+        return R, M, Cu, Kq
 
     def _add_geometric_stiffness(self, t, q, u, kin, frames, own_loads, R, Kq):
         """K_G η on the modal equations of the bodies reduced with unit states (Eqs. 49–51),
@@ -426,7 +433,7 @@ class Tree:
             rotating = terms.kinetic_energy(frame, eta, deta, moments)
             mixed = v_body @ (cross(omega, moments[0]) + terms.body.C @ deta)
             kinetic += 0.5 * terms.body.mass * v_body @ v_body + mixed + rotating
-            strain += terms.strain_energy(eta)
+            strain += terms.strain_energy(eta, t)
             gravity += -self.gravity @ (terms.body.mass * k["R"] + A @ moments[0])
         for j, i in self.joint_index.items():  # hinge springs
             joint = self.bodies[j].joint
@@ -453,6 +460,67 @@ class Tree:
         return total
 
 
+    # -- what a run records and starts from ------------------------------------------------------
+    def frames(self, t, q, u) -> list[tuple[float, np.ndarray, np.ndarray]]:
+        """Per body: joint angle θ, rotation A (body -> inertial) and origin R (inertial)."""
+        return [(k["theta"], k["A"], k["R"]) for k in self.kinematics(t, q, u)]
+
+    def probe_state(self, t, q, u, udot):
+        """(frames, per body the joint's force on it (body frame) and torque about its axis,
+        energies) at one instant: what the probes record."""
+        kin = self.kinematics(t, q, u)
+        reactions = self.joint_reactions(t, q, u, udot, kin)
+        loads = [(force, float(b.joint.axis @ moment)) for b, (force, moment) in zip(self.bodies, reactions)]
+        return [(k["theta"], k["A"], k["R"]) for k in kin], loads, self.energies(t, q, u, kin)
+
+    def held(self, t, q) -> Tree:
+        """This tree with every joint and slide locked where it is at (t, q): its only
+        coordinates are the modal ones (in the same order)."""
+        def locked(value, field):
+            return PrescribedAngle.from_scene(angle=repr(float(value)), field=field)
+
+        bodies = []
+        for j, b in enumerate(self.bodies):
+            joint = b.joint
+            theta = q[self.joint_index[j]] if joint.free else joint.prescribed.angle(t)
+            slide = joint.slide
+            if slide is not None:
+                slide = locked(q[self.slide_index[j]] if j in self.slide_index else slide.angle(t), "held slide")
+            bodies.append(replace(b, joint=replace(joint, prescribed=locked(theta, "held joint"), slide=slide)))
+        return Tree(bodies, self.gravity)
+
+    def initial_coordinates(self, kind: str, t: float, q: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """q(t0) for a scene's ``simulation.initial``, the joints at q: ``rest`` (undeformed),
+        ``static_gravity`` (every body in static equilibrium with gravity and its eigenstrain
+        loads, the whole tree held at its pose) or ``quasi_static`` (equilibrium with every
+        load at t for η̇ = η̈ = 0: gravity, eigenstrains and the inertia of the prescribed
+        motion and of the free joints' rates u, their accelerations taken as zero)."""
+        if kind == "rest":
+            return q
+        if kind not in ("static_gravity", "quasi_static"):
+            raise ValueError(f"simulation.initial = {kind!r}: need rest, static_gravity or quasi_static")
+        modal = np.concatenate([self.modal_index[j] for j in range(len(self.bodies))]).astype(int)
+        zero = np.zeros(self.n)
+        if kind == "static_gravity":
+            held, still = self.held(t, q), np.zeros(modal.size)
+
+            def residual(eta):
+                return held.residual(t, eta, still, still)[0]
+        else:
+            rates = u.copy()
+            rates[modal] = 0.0
+
+            def residual(eta):
+                x = q.copy()
+                x[modal] = eta
+                return self.residual(t, x, rates, zero)[0][modal]
+
+        out = q.copy()
+        out[modal] = newton_root(residual, q[modal], f"simulation.initial = {kind!r}: the tree's static "
+                                 "equilibrium at its initial pose")
+        return out
+
+
 def spinning_eigenvalues(bodies: list[TreeBody], spin: float) -> np.ndarray:
     """Eigenvalues s of a tree linearised about a steady spin Ω of its first joint (no
     gravity): the first joint is prescribed at θ̇ = Ω, the other free coordinates settle in
@@ -476,23 +544,33 @@ def spinning_eigenvalues(bodies: list[TreeBody], spin: float) -> np.ndarray:
     def residual(x, v, a):
         return tree.residual(0.0, x, v, a)[0]
 
-    def jacobian(f, x, h):
-        J = np.empty((n, n))
-        for i in range(n):
-            e = np.zeros(n)
-            e[i] = h * max(1.0, abs(x[i]))
-            J[:, i] = (f(x + e) - f(x - e)) / (2.0 * e[i])
-        return J
-
-    for _ in range(50):
-        dq = np.linalg.solve(jacobian(lambda x: residual(x, zero, zero), q, 1e-6), residual(q, zero, zero))
-        q = q - dq
-        if np.max(np.abs(dq)) <= 1e-13 * max(1.0, np.max(np.abs(q))):
-            break
-    else:
-        raise RuntimeError(f"spin {spin} rad/s: no steady relative equilibrium found (Newton on the free "
-                           "coordinates did not converge); the spin may exceed what the tree can carry")
-    K = jacobian(lambda x: residual(x, zero, zero), q, 1e-6)
-    C = jacobian(lambda v: residual(q, v, zero), zero, 1e-6)
-    M = jacobian(lambda a: residual(q, zero, a), zero, 1e-3)  # linear in the accelerations
+    q = newton_root(lambda x: residual(x, zero, zero), q, f"spin {spin} rad/s: the steady relative equilibrium "
+                    "(the spin may exceed what the tree can carry)")
+    K = central_jacobian(lambda x: residual(x, zero, zero), q, 1e-6)
+    C = central_jacobian(lambda v: residual(q, v, zero), zero, 1e-6)
+    M = central_jacobian(lambda a: residual(q, zero, a), zero, 1e-3)  # linear in the accelerations
     return quadratic_eigenvalues(M, C, K)
+
+
+def central_jacobian(f, x: np.ndarray, h: float) -> np.ndarray:
+    """df/dx by central differences, steps h max(1, |x_i|)."""
+    J = np.empty((x.size, x.size))
+    for i in range(x.size):
+        e = np.zeros(x.size)
+        e[i] = h * max(1.0, abs(x[i]))
+        J[:, i] = (f(x + e) - f(x - e)) / (2.0 * e[i])
+    return J
+
+
+def newton_root(f, x: np.ndarray, what: str, max_iterations: int = 50) -> np.ndarray:
+    """x with f(x) = 0 by Newton on the central-difference Jacobian, until a correction no
+    longer changes x (1e-13 of max(1, |x|)); a RuntimeError naming ``what`` otherwise."""
+    x = np.array(x, dtype=float)
+    for _ in range(max_iterations):
+        dx = np.linalg.solve(central_jacobian(f, x, 1e-6), f(x))
+        if not np.all(np.isfinite(dx)):
+            break
+        x = x - dx
+        if np.max(np.abs(dx), initial=0.0) <= 1e-13 * max(1.0, np.max(np.abs(x), initial=0.0)):
+            return x
+    raise RuntimeError(f"{what}: Newton did not converge in {max_iterations} iterations")

@@ -16,15 +16,18 @@ from flexcreep.multibody.tree import FreeSlide, Joint
 from flexcreep.scene.schema import is_tree, property_tables, temperature_field
 
 
-def build(scene: dict) -> RunPlan:
+def build(scene: dict, fast_path: bool = True) -> RunPlan:
+    """The run plan of a validated scene. A single driven link runs on the tree's fast path
+    (multibody.system.SwingingLink) unless ``fast_path`` is False; the unit states of its
+    geometric stiffness are those of the system that integrates it."""
     gravity = np.array(scene["gravity"])
     names = [b["name"] for b in scene["bodies"]]
     bodies = [_body(b, i, scene["parameters"], gravity, names) for i, b in enumerate(scene["bodies"])]
-    tree = is_tree(scene)
+    link = fast_path and not is_tree(scene)
     for i, (plan, b) in enumerate(zip(bodies, scene["bodies"])):
         if plan.geometric_stiffening:
-            plan.stiffening_states = (tree_stiffening_states(bodies, i, gravity) if tree
-                                      else stiffening_states(b, plan.motion, gravity))
+            plan.stiffening_states = (stiffening_states(b, plan.motion, gravity) if link
+                                      else tree_stiffening_states(bodies, i, gravity))
     sim, out = scene["simulation"], scene["output"]
     return RunPlan(
         name=scene["name"],
@@ -39,15 +42,18 @@ def build(scene: dict) -> RunPlan:
         xdmf=out["xdmf"],
         plots=out["plots"],
         active_terms=active_terms(bodies, gravity),
-        creep_phase=_creep_phase(scene["creep_phase"], bodies[0].motion),
-        tree=tree,
+        creep_phase=_creep_phase(scene["creep_phase"], bodies[0]),
+        fast_path=link,
     )
 
 
-def _creep_phase(c: dict, motion: PrescribedAngle) -> CreepPhasePlan | None:
+def _creep_phase(c: dict, first: BodyPlan) -> CreepPhasePlan | None:
+    """The creep phase, held at the first joint's pose (default: its angle at t = 0)."""
     if c["duration"] == 0:
         return None
-    pose = motion.angle(0.0) if c["pose"] is None else c["pose"]
+    pose = c["pose"]
+    if pose is None:
+        pose = first.motion.angle(0.0) if first.motion is not None else first.initial_angle
     return CreepPhasePlan(c["duration"], pose, c["max_increment"], c["first_step"], c["max_steps"])
 
 

@@ -193,7 +193,7 @@ def test_scene_with_a_two_file_series_and_tables_runs(tmp_path):
     summary = run(plan, tmp_path / "out", MPI.COMM_SELF, progress=False)
     assert summary["status"] == "ok" and "temperature-dependent stiffness E(T(X))" in summary["active_terms"]
     header, data = read_csv(tmp_path / "out" / "probes.csv")
-    tip_ux = data[:, header.index("tip_ux")]
+    tip_ux = data[:, header.index("link_tip_ux")]
     bp = plan.bodies[0]
     body = build_body(bp, MPI.COMM_SELF, Timer())
     static = [body.tip_average(body.solve_static(body.eigenstrain_load_form(

@@ -3,7 +3,7 @@
     PYTHONPATH=. python tests/references/demo_probes.py [NAME ...]
 
 reruns the demos with SHORTEN's overrides (fewer steps, a short creep phase, no XDMF or
-plots) and stores every ``STRIDE``-th row of each probes.csv (first and last row always)
+plots, Newton to 1e-12) and stores every ``STRIDE``-th row of each probes.csv (first and last row always)
 as ``demo_probes/NAME.npz`` (arrays ``columns`` and ``data``, time first). The stored
 series are those of the commit that wrote them: regenerate only where a change of the
 physics is intended, and say so in the commit.
@@ -11,6 +11,7 @@ physics is intended, and say so in the commit.
 
 from __future__ import annotations
 
+import re
 import sys
 import tempfile
 from pathlib import Path
@@ -21,7 +22,9 @@ ROOT = Path(__file__).resolve().parents[2]
 DEMOS = ROOT / "demos"
 STORE = Path(__file__).resolve().parent / "demo_probes"
 STRIDE = 5
-NO_FILES = ["output.xdmf=false", "output.plots=false"]
+# A tight Newton tolerance, so that the series are those of the equations and not of where
+# Newton stopped (a change of the iteration matrix moves that point by ~1e-8 of a peak).
+NO_FILES = ["output.xdmf=false", "output.plots=false", "simulation.newton_rtol=1e-12"]
 _CREEP = ["creep_phase.duration=2e4", "creep_phase.max_steps=40"]
 SHORTEN = {
     "branching_tree": ["simulation.t_end=0.05"],
@@ -57,6 +60,16 @@ def run_demo(name: str, out: Path):
     header, data = read_csv(out / "probes.csv")
     rows = sorted(set(range(0, len(data), STRIDE)) | {len(data) - 1})
     return list(header), data[rows]
+
+
+def column_scales(columns: list[str], data: np.ndarray) -> np.ndarray:
+    """Per column the peak |value|, floored at 1e-6 of the peak of the vector it is a
+    component of (B_tip_u*, B_joint_F*): a component that is round-off of its vector (the
+    axial reaction of a link held still) is measured against the vector."""
+    peaks = np.abs(data).max(axis=0)
+    vector = [re.sub(r"_(tip_u|joint_F)[xyz]$", r"_\1", c) for c in columns]
+    return np.array([max(peaks[i], 1e-6 * max(peaks[j] for j, v in enumerate(vector) if v == vector[i]))
+                     for i in range(len(columns))])
 
 
 def main(names: list[str]) -> None:
