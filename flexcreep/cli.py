@@ -72,7 +72,8 @@ def main(argv: list[str] | None = None) -> int:
         say(f"{args.scene or 'default scene'}: valid ({scene['name']})")
         return 0
     if args.command == "explain":
-        say(json.dumps({"scene": scene, "active_terms": plan.active_terms}, indent=2, default=str))
+        say(json.dumps({"scene": scene, "active_terms": plan.active_terms, "body_terms": plan.body_terms},
+                       indent=2, default=str))
         return 0
     from flexcreep.coupling import run as runner
 

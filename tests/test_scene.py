@@ -176,8 +176,9 @@ def test_bodies_must_be_an_array_of_tables(bodies):
 
 def test_tree_topology_rules():
     """Cross-field rules of trees: unique names, parents named before their children, and
-    the single-link-only options (temperature, creep, non-rest starts) rejected
-    in trees, each naming the field; a proper two-body chain validates."""
+    a creep phase of a body that hangs on another or carries one rejected (it needs the tree's
+    static loads), naming the field and the way that works (creep during the dynamics);
+    a proper two-body chain validates, with a temperature, a static start and dynamic creep."""
     raw = default_raw()
     child = copy.deepcopy(raw["bodies"][0])
     raw["bodies"].append(child)
@@ -188,10 +189,16 @@ def test_tree_topology_rules():
     schema.validate(raw)
     child["temperature"] = {"kind": "uniform", "value": 400.0}
     child["material"]["alpha"] = 1e-5
-    assert "bodies[1].temperature.kind: not yet available in trees" in rejected(raw)
-    del child["temperature"]
     raw["simulation"]["initial"] = "static_gravity"
-    assert "simulation.initial" in rejected(raw)
+    schema.validate(raw)
+    child["creep"] = {"law": "norton", "A": 1e-30, "n": 3.0}
+    raw["creep_phase"] = {"duration": 1000.0}
+    message = rejected(raw)
+    assert "bodies[1].creep.law with creep_phase.duration = 1000.0: it hangs on 'link'" in message
+    assert "during_dynamics = true" in message
+    raw["creep_phase"] = {"duration": 0.0}
+    child["creep"]["during_dynamics"] = True
+    schema.validate(raw)
 
 
 def test_rigid_body_rules():

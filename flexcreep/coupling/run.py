@@ -99,6 +99,7 @@ class RunPlan:
     xdmf: bool = True
     plots: bool = True
     active_terms: dict[str, str] = field(default_factory=dict)  # term -> why it is active
+    body_terms: dict[str, dict[str, str]] = field(default_factory=dict)  # body -> term -> why (or why not)
     creep_phase: CreepPhasePlan | None = None
     fast_path: bool = True  # integrate a single driven link with SwingingLink (equal to the tree, faster)
 
@@ -420,6 +421,7 @@ def _summary(plan, comm, timer, t_start, state, steps_done, error, series, bodie
         "mpi_ranks": comm.size,
         "dolfinx_version": DOLFINX_VERSION,
         "active_terms": plan.active_terms,
+        "body_terms": plan.body_terms,
         "wall_seconds": {**timer.seconds, "total": time.perf_counter() - t_start},
         "microseconds_per_step": 1e6 * loop_seconds / max(steps_done, 1),
         "peak_memory_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import sympy
 
-from flexcreep.coupling.run import BodyPlan, CreepPhasePlan, RunPlan
+from flexcreep.coupling.run import BodyPlan, CreepPhasePlan, RunPlan, held_pose
 from flexcreep.fem.body import BodyModel
 from flexcreep.fem.mesh import LinkGeometry, MeshSpec
 from flexcreep.materials.creep import law_from_fields
@@ -29,7 +29,7 @@ def build(scene: dict, fast_path: bool = True) -> RunPlan:
             plan.stiffening_states = (stiffening_states(b, plan.motion, gravity) if link
                                       else tree_stiffening_states(bodies, i, gravity))
     sim, out = scene["simulation"], scene["output"]
-    return RunPlan(
+    plan = RunPlan(
         name=scene["name"],
         bodies=bodies,
         gravity=gravity,
@@ -45,6 +45,8 @@ def build(scene: dict, fast_path: bool = True) -> RunPlan:
         creep_phase=_creep_phase(scene["creep_phase"], bodies[0]),
         fast_path=link,
     )
+    plan.body_terms = body_terms(plan)
+    return plan
 
 
 def _creep_phase(c: dict, first: BodyPlan) -> CreepPhasePlan | None:
@@ -201,3 +203,63 @@ def active_terms(bodies: list[BodyPlan], gravity: np.ndarray) -> dict[str, str]:
     if np.any(gravity != 0):
         terms["gravity"] = f"g = {gravity.tolist()} m/s²"
     return terms
+
+
+def body_terms(plan: RunPlan) -> dict[str, dict[str, str]]:
+    """Per body, the terms of its equations this plan makes active, each with the reason, and
+    the material terms it could have that stay off where the reason is not obvious
+    (``explain``, summary.json ``body_terms``)."""
+    t = sympy.Symbol("t", real=True)
+    out = {}
+    moving = []  # does body j's frame move (its joint or any joint above it, or a slide)?
+    for j, b in enumerate(plan.bodies):
+        terms = {}
+        own = b.motion is None or sympy.diff(b.motion.angle_expr, t) != 0 or b.slide is not None
+        moving.append(own or (b.parent >= 0 and (moving[b.parent] or plan.bodies[b.parent].n_modes > 0)))
+        terms["elastic stiffness K"] = f"{b.n_modes} modal coordinates" if b.n_modes else "off: rigid (modes.count = 0)"
+        terms["joint"] = ("free: " + ("spring-damper" if b.free_joint.stiffness or b.free_joint.damping else "hinge")
+                          if b.motion is None else f"prescribed θ(t) = {b.motion.angle_expr}")
+        if b.parent >= 0:
+            terms["attachment (Eq. 66)"] = f"moves and turns with the tip of {plan.bodies[b.parent].name!r}"
+        if moving[j]:
+            terms["inertia of the frame motion (centrifugal, Coriolis, Euler)"] = (
+                "its joint moves" if own else "carried by a moving or flexible parent")
+        if np.any(plan.gravity != 0):
+            terms["gravity"] = f"g = {plan.gravity.tolist()} m/s²"
+        if b.model.tip_mass > 0:
+            terms["tip mass"] = f"{b.model.tip_mass} kg"
+        if b.temperature is not None:
+            terms["thermal load f_T (Eq. 12)"] = f"{b.temperature.kind} temperature" + (
+                ", with thermal shock (Eq. 15)" if b.thermal_shock else "") + (
+                "" if b.temperature.steady else ", varying in time")
+            terms["thermal correction vector"] = ("the static thermal response joins the basis" if b.thermal_correction
+                                                  else "off: modes.thermal_correction = false")
+        if b.model.modulus is not None:
+            terms["temperature-dependent stiffness E(T(X))"] = "material.E_table, at T(X, 0)"
+        if b.model.alpha_table is not None:
+            terms["temperature-dependent expansion ε_th = ∫α(T) dT"] = "material.alpha_table"
+        if b.creep_law is not None:
+            law = type(b.creep_law).__name__
+            pose = held_pose(plan, j)
+            if plan.creep_phase is not None:
+                terms["creep phase (nodal, held)"] = (f"{law} for {plan.creep_phase.duration:g} s at pose "
+                                                      f"{pose:g} rad under its weight")
+            if b.creep_during_dynamics:
+                start = "from the creep phase's end" if plan.creep_phase is not None else (
+                    "from its elastic state at the pose" if pose is not None else "from a virgin creep state")
+                terms["creep during the dynamics (Eqs. 1-8, 12)"] = f"{law}, k = {b.creep_k}, {start}"
+                terms["creep-shape correction vector"] = (
+                    "off: modes.creep_correction = false" if not b.creep_correction else
+                    "the creep of the next step at the held state joins the basis" if pose is not None else
+                    "off: it needs the held static state of the body, which a body hanging on or carrying "
+                    "another does not have in this version")
+        if b.stiffening_states:
+            terms["geometric stiffening K_σ"] = f"unit states {', '.join(b.stiffening_states)}"
+        if b.correction_states:
+            terms["static correction modes"] = f"unit loads {', '.join(b.correction_states)}"
+        if plan.initial != "rest" and b.n_modes:
+            terms["initial deflection"] = (f"{plan.initial}: " + ("static equilibrium of the whole tree held at its "
+                                           "initial pose" if plan.initial == "static_gravity" else
+                                           "equilibrium with every load at t = 0"))
+        out[b.name] = terms
+    return out

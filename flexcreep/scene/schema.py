@@ -289,10 +289,12 @@ FIELDS: tuple[Field, ...] = (
           "ground), normalised.", [1.0, 0.0, 0.0],
           check=nonzero_vector, bad=([0.0, 0.0, 0.0],), allowed="3 components, nonzero"),
     Field("creep_phase.duration", "float", "Length of a quasi-static creep phase before the dynamic "
-          "phase (0: none): the link is held at `pose` under gravity and temperature while it creeps "
-          "(full nodal finite elements); its creep strain then loads the dynamic phase.", 0.0,
+          "phase (0: none): each creeping body is held at its pose under gravity and temperature while it "
+          "creeps (full nodal finite elements); its creep strain then loads the dynamic phase. In a tree "
+          "only a body on ground that carries no other body has one in this version.", 0.0,
           check=non_negative, unit="s", bad=(-1.0,), allowed="≥ 0"),
-    Field("creep_phase.pose", "float", "Joint angle held during the creep phase (default: θ(0)).",
+    Field("creep_phase.pose", "float", "Angle of the first body's joint held during the creep phase "
+          "(default: θ(0); other bodies are held at their initial angles).",
           None, unit="rad", check=lambda v: None if math.isfinite(v) else "a finite value",
           bad=(math.nan,), allowed="finite"),
     Field("creep_phase.max_increment", "float", "Adaptive step control: the largest equivalent "
@@ -310,9 +312,12 @@ FIELDS: tuple[Field, ...] = (
           "(1: no numerical damping, 0: maximal).", 0.9, check=in_range(0.0, 1.0), bad=(1.5, -0.1),
           allowed="0 ≤ ρ∞ ≤ 1"),
     Field("simulation.initial", "str", "Initial elastic state, all with zero elastic rates: `rest` "
-          "(zero deformation: the link starts rotating rigidly), `static_gravity` (the static "
-          "deflection under gravity at θ(0), the paper's simulation 2) or `quasi_static` (equilibrium "
-          "with every load at t = 0: gravity, centrifugal and Euler; no start-up transient).", "rest",
+          "(zero deformation: the bodies start rotating rigidly), `static_gravity` (the static "
+          "deflection under gravity and eigenstrains with every joint held at its initial angle, the "
+          "paper's simulation 2; in a tree the static equilibrium of the whole tree) or `quasi_static` "
+          "(equilibrium with every load at t = 0: gravity, eigenstrains, centrifugal and Euler of the "
+          "prescribed motion and of free joints' initial rates, their accelerations taken as zero; no "
+          "start-up transient).", "rest",
           choices=("rest", "static_gravity", "quasi_static"), bad=("moving",)),
     Field("simulation.newton_rtol", "float", "Relative residual tolerance of the Newton iterations.",
           1e-10, check=in_range(0.0, 1e-3, lo_open=True), bad=(0.0, 0.1),
@@ -550,8 +555,8 @@ def _check_table_ranges(tables, field, geometry: dict, name: str) -> None:
 
 
 def is_tree(scene: dict) -> bool:
-    """More than one body, a free or sliding joint (prescribed or free), or a joint axis other than +z: the tree
-    path (rather than the single driven link with its creep, thermal and stiffening options)."""
+    """More than one body, a free or sliding joint (prescribed or free), or a joint axis other than +z: a tree
+    that is not a single driven link (which runs on the tree's fast path, multibody.system.SwingingLink)."""
     bodies = scene["bodies"]
     joint = bodies[0]["joint"]
     x, y, z = joint["axis"]
@@ -582,14 +587,15 @@ def _validate_topology(scene: dict) -> None:
                    f"its parent {body['parent']!r} moves or deforms out of the x-y plane")
             raise SceneError(f"bodies[{i}].geometry.kind = 'rectangle' (a 2-D body) cannot move in space, but "
                              f"{why}: use kind = 'box' for bodies in a spatial tree")
-        for key, unused in (("temperature.kind", body["temperature"]["kind"] != "none"),
-                            ("creep.law", body["creep"]["law"] != "none")):
-            if unused:
-                raise SceneError(f"bodies[{i}].{key}: not yet available in trees (several bodies or free "
-                                 "joints); this version offers it for a single driven link")
-    if scene["simulation"]["initial"] != "rest":
-        raise SceneError(f"simulation.initial = {scene['simulation']['initial']!r}: trees start at rest "
-                         "(zero deformation) in this version")
+    for i, body in enumerate(scene["bodies"]):
+        carried = [b["name"] for b in scene["bodies"] if b["parent"] == body["name"]]
+        if body["creep"]["law"] != "none" and scene["creep_phase"]["duration"] > 0 and (
+                body["parent"] != "ground" or carried):
+            where = f"it hangs on {body['parent']!r}" if body["parent"] != "ground" else f"it carries {carried}"
+            raise SceneError(f"bodies[{i}].creep.law with creep_phase.duration = {scene['creep_phase']['duration']}: "
+                             f"{where}, so its creep phase needs the loads of the whole tree's static "
+                             "equilibrium, which this version does not compute yet; creep during the dynamics "
+                             f"(bodies[{i}].creep.during_dynamics = true, no creep phase) is available")
 
 
 def _validate_rigid(scene: dict) -> None:
