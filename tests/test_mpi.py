@@ -136,3 +136,21 @@ def test_two_ranks_give_the_serial_dynamic_creep(tmp_path):
     print(deviation)
     assert "link_creep_p_max" in header and serial[-1, header.index("link_creep_p_max")] > 0
     assert max(deviation.values()) < 1e-8
+
+
+@pytest.mark.parametrize("demo, t_end", [("hot_two_link", "0.025"), ("spatial_hot_arm", "0.02")])
+def test_two_ranks_give_the_serial_hot_tree(tmp_path, demo, t_end):
+    """The hot trees (demos/hot_two_link.toml: a hot upper arm with E(T) and α(T) tables
+    creeping during the dynamics, from the whole tree's static equilibrium;
+    demos/spatial_hot_arm.toml: a 3-D forearm bent by a through-thickness temperature
+    gradient), first steps through the command line with XDMF (von Mises, temperature, creep
+    strain fields): every probe column on 2 ranks equals the serial one to 1e-8 of its peak."""
+    args = [str(ROOT / "demos" / f"{demo}.toml"), "--quiet", "--set", f"simulation.t_end={t_end}",
+            "--set", "output.every=10", "--set", "output.plots=false"]
+    serial_and_two_ranks(tmp_path, args)
+    header, serial, parallel = both_series(tmp_path)
+    deviation = probe_deviation(header, serial, parallel)
+    print(deviation)
+    assert max(deviation.values()) < 1e-8
+    if demo == "hot_two_link":
+        assert serial[-1, header.index("upper_arm_creep_p_max")] > 0

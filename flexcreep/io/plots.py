@@ -11,33 +11,75 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 from flexcreep.io.probes import ProbeSeries  # noqa: E402
 
-#: Panels of the probe plot: (title, unit, column prefix).
-PANELS = (
-    ("tip displacement (body frame)", "m", "tip_u"),
-    ("joint torque", "N m", "joint_torque"),
-    ("joint reaction (body frame)", "N", "joint_F"),
-    ("energy", "J", "energy_"),
+#: Per-body panels of the probe plot: (title, unit, column suffixes after "BODY_").
+BODY_PANELS = (
+    ("tip deflection (body frame)", "m", ("tip_ux", "tip_uy", "tip_uz")),
+    ("joint angle", "rad", ("angle",)),
+    ("joint torque", "N m", ("joint_torque",)),
+    ("joint reaction (body frame)", "N", ("joint_Fx", "joint_Fy", "joint_Fz")),
 )
 
 
+def probe_bodies(columns: list[str]) -> list[str]:
+    """The bodies of a probe schema, in order (each has a ``BODY_angle`` column)."""
+    return [c[: -len("_angle")] for c in columns if c.endswith("_angle")]
+
+
 def plot_probes(series: ProbeSeries, path: Path, title: str) -> None:
+    """Write probe_figure to ``path`` (PNG)."""
+    fig = probe_figure(series, title)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def probe_figure(series: ProbeSeries, title: str):
+    """One row per body (tip deflection, joint angle, joint torque, joint reaction), and a last
+    row with the energy changes, the work of the driven joints and the creep strain of the
+    bodies creeping in the dynamics."""
     t = series.data[:, 0]
-    panels = [p for p in PANELS if any(c.startswith(p[2]) for c in series.columns)]
-    fig, axes = plt.subplots(len(panels), 1, figsize=(7, 2.3 * len(panels)), sharex=True, squeeze=False)
-    axes = axes[:, 0]
-    for ax, (label, unit, prefix) in zip(axes, panels):
-        for name in series.columns:
-            if name.startswith(prefix):
-                ax.plot(t, series.column(name), label=name)
-        ax.set_ylabel(f"[{unit}]")
+    columns = series.columns
+    bodies = probe_bodies(columns)
+    ncols = len(BODY_PANELS)
+    fig, axes = plt.subplots(len(bodies) + 1, ncols, figsize=(3.6 * ncols, 2.4 * (len(bodies) + 1)),
+                             sharex=True, squeeze=False)
+
+    def panel(ax, names, label, unit, strip=""):
+        for name in names:
+            ax.plot(t, series.column(name), label=name[len(strip):])
         ax.set_title(label, fontsize=9)
-        ax.legend(fontsize=7, loc="best")
+        ax.set_ylabel(f"[{unit}]")
         ax.grid(alpha=0.3)
-    axes[-1].set_xlabel("t [s]")
+        if names:
+            ax.legend(fontsize=7, loc="best")
+
+    for row, body in enumerate(bodies):
+        for ax, (label, unit, suffixes) in zip(axes[row], BODY_PANELS):
+            names = [f"{body}_{c}" for c in suffixes if f"{body}_{c}" in columns]
+            if not names:
+                ax.set_axis_off()
+                ax.set_title(f"{body}: {label} (none: rigid)", fontsize=9)
+                continue
+            panel(ax, names, f"{body}: {label}", unit, f"{body}_")
+    last = axes[-1]
+    energies = [c for c in columns if c.startswith("energy_")]
+    for name in energies:  # changes: with eigenstrains the strain energy carries a large constant
+        last[0].plot(t, series.column(name) - series.column(name)[0], label=name)
+    panel(last[0], [], "energy change E(t) − E(0)", "J")
+    last[0].legend(fontsize=7, loc="best")
+    work = [c for c in columns if c.endswith("_joint_work")]
+    creep = [c for c in columns if c.endswith("_creep_p_max")]
+    for ax, names, label, unit in ((last[1], work, "work of the driven joints", "J"),
+                                   (last[2], creep, "largest equivalent creep strain", "-")):
+        if names:
+            panel(ax, names, label, unit)
+        else:
+            ax.set_axis_off()
+    last[3].set_axis_off()
+    for ax in last:
+        ax.set_xlabel("t [s]")
     fig.suptitle(title)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    return fig
 
 
 def plot_campbell(result: dict, path, title: str) -> None:

@@ -44,7 +44,8 @@ SHORTEN = {
 
 
 def demo_names() -> list[str]:
-    return sorted(p.stem for p in DEMOS.glob("*.toml"))
+    """The demos stored (those of the code before issue 14; later demos have their own tests)."""
+    return sorted(SHORTEN)
 
 
 def run_demo(name: str, out: Path):
