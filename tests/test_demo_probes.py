@@ -3,10 +3,7 @@
 Reference: tests/references/demo_probes/NAME.npz, written by tests/references/demo_probes.py
 from the code as it was before the change (commit ea5853a, Newton to rtol 1e-12).
 Tolerance: every stored column to 1e-10 of its peak |value| (a vector component that is
-round-off, below 1e-6 of its vector's peak, to 1e-16 of that peak: column_scales),
-except the trees' to 1e-9: the tree's Newton now has the Coriolis part of ∂R/∂u (the
-single link's had it), so it stops elsewhere within the stored run's tolerance (measured:
-≤ 4.2e-10 of a peak, in the small axial columns and reactions of branching_tree).
+round-off, below 1e-6 of its vector's peak, to 1e-16 of that peak: column_scales).
 Columns renamed since are mapped by RENAMED; a column that is new is not compared.
 """
 
@@ -17,8 +14,6 @@ import pytest
 from references.demo_probes import STORE, column_scales, demo_names, run_demo
 
 RTOL = 1e-10
-TREES_RTOL = 1e-9
-TREES = ("branching_tree", "spatial_arm", "two_link_arm")
 # The single-link demos' columns took the tree's names, prefixed by the body (issue 14).
 _LINK = {c: f"link_{c}" for c in ("tip_ux", "tip_uy", "joint_torque", "joint_Fx", "joint_Fy", "joint_work",
                                   "creep_p_max")}
@@ -44,5 +39,4 @@ def test_demo_probes_equal_the_stored_references(name, tmp_path):
         assert current in header, f"{name}: stored column {column!r} is missing (now {header})"
         scale = scales[i]
         error = np.abs(now[:, header.index(current)] - data[:, i]).max()
-        rtol = TREES_RTOL if name in TREES else RTOL
-        assert error <= rtol * scale + 1e-300, f"{name}.{column}: max deviation {error:.3e}, peak {scale:.3e}"
+        assert error <= RTOL * scale + 1e-300, f"{name}.{column}: max deviation {error:.3e}, peak {scale:.3e}"

@@ -252,40 +252,44 @@ class Probes:
 
     def __init__(self, plan: RunPlan, bodies: list[BodyRun], system):
         self.plan, self.bodies, self.system = plan, bodies, system
-        columns = []
+        columns, self._layout = [], []
         for j, b in enumerate(bodies):
             d, name = b.fe.dim, b.plan.name
             tip = 0 if b.reduced.rigid else d
+            modal = system.modal_index[j]
+            slide = system.slide_index.get(j)
+            self._layout.append((b.reduced.probes["tip"][:tip], slice(modal[0], modal[-1] + 1) if tip else None,
+                                 slide, d))
             columns += [f"{name}_tip_u{c}" for c in "xyz"[:tip]] + [f"{name}_angle"]
-            columns += [f"{name}_slide"] if j in system.slide_index else []
+            columns += [f"{name}_slide"] if slide is not None else []
             columns += [f"{name}_joint_torque"] + [f"{name}_joint_F{c}" for c in "xyz"[:d]]
         columns += [f"energy_{e}" for e in self.ENERGIES] + ["energy_total"]
-        columns += [f"{b.plan.name}_joint_work" for b in bodies if b.plan.motion is not None]
-        columns += [f"{b.plan.name}_creep_p_max" for b in bodies if b.dynamic is not None]
+        self._driven = [(j, b.plan.motion) for j, b in enumerate(bodies) if b.plan.motion is not None]
+        self._creeping = [b.dynamic for b in bodies if b.dynamic is not None]
+        columns += [f"{bodies[j].plan.name}_joint_work" for j, _ in self._driven]
+        columns += [f"{bodies[j].plan.name}_creep_p_max" for j, _ in enumerate(bodies) if bodies[j].dynamic]
         self.series = ProbeSeries(columns)
-        self.work = np.zeros(len(bodies))
+        self.work = [0.0] * len(self._driven)
         self._power = None
 
     def record(self, s: State) -> None:
-        system = self.system
-        frames, loads, energy = system.probe_state(s.t, s.q, s.v, s.qdd)
-        power = np.array([torque * b.plan.motion.rate(s.t) if b.plan.motion is not None else 0.0
-                          for b, (_, torque) in zip(self.bodies, loads)])
+        angles, loads, energy = self.system.probe_state(s.t, s.q, s.v, s.qdd)
+        power = [loads[j][1] * motion.rate(s.t) for j, motion in self._driven]
         if self._power is not None:
-            self.work += 0.5 * (power + self._power) * self.plan.dt
+            half_dt = 0.5 * self.plan.dt
+            self.work = [w + half_dt * (p + p_prev) for w, p, p_prev in zip(self.work, power, self._power)]
         self._power = power
         values = []
-        for j, (b, (theta, _, _), (force, torque)) in enumerate(zip(self.bodies, frames, loads)):
-            d = b.fe.dim
-            tip = 0 if b.reduced.rigid else d
-            values += [*(b.reduced.probes["tip"][:tip] @ s.q[system.modal_index[j]]), theta]
-            if j in system.slide_index:
-                values.append(s.q[system.slide_index[j]])
-            values += [torque, *force[:d]]
+        for (tip, modal, slide, d), theta, (force, torque) in zip(self._layout, angles, loads):
+            if modal is not None:
+                values += (tip @ s.q[modal]).tolist()
+            values.append(theta)
+            if slide is not None:
+                values.append(s.q[slide])
+            values.append(torque)
+            values += force[:d].tolist()
         values += [energy[e] for e in self.ENERGIES] + [sum(energy.values())]
-        values += [w for b, w in zip(self.bodies, self.work) if b.plan.motion is not None]
-        values += [b.dynamic.p_max for b in self.bodies if b.dynamic is not None]
-        self.series.record(s.t, values)
+        self.series.record(s.t, values + self.work + [dynamic.p_max for dynamic in self._creeping])
 
 
 def run(plan: RunPlan, out: Path, comm: MPI.Comm = MPI.COMM_WORLD, progress: bool = True) -> dict:

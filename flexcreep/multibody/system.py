@@ -199,10 +199,10 @@ class SwingingLink:
         return [(self.motion.angle(t), rotation_z(self.motion.angle(t)), np.zeros(3))]
 
     def probe_state(self, t, q, u, udot):
-        """As Tree.probe_state: frames, the joint's force and torque, energies."""
+        """As Tree.probe_state: the joint angle, the joint's force and torque, energies."""
         d = self.diagnostics(t, q, u, udot)
         energies = {"kinetic": d.kinetic, "strain": d.strain, "gravity": d.gravity, "springs": 0.0}
-        return self.frames(t, q, u), [(d.joint_force, d.joint_torque)], energies
+        return [self.motion.angle(t)], [(d.joint_force, d.joint_torque)], energies
 
     def initial_coordinates(self, kind: str, t: float, q: np.ndarray, u: np.ndarray) -> np.ndarray:
         return self.initial_deflection(kind, t)

@@ -298,6 +298,11 @@ class Tree:
         M = np.zeros((self.n, self.n))
         Cu = np.zeros((self.n, self.n))
         Kq = np.zeros((self.n, self.n))
+        # The Coriolis block 2∫Φᵀω̃Φ dm of ∂R/∂u: exact where every joint is prescribed (one
+        # Newton iteration for a single link). With free coordinates the iteration matrix lacks
+        # their larger couplings anyway, and the block alone was measured to cost iterations
+        # (branching_tree 3.9 -> 4.3 per step), so it is left out there.
+        gyroscopic = not self.joint_index and not self.slide_index
         frames, own_loads = [], []
         for j, (k, terms) in enumerate(zip(kin, self.terms)):
             idx = self._modal_slice[j]
@@ -317,7 +322,8 @@ class Tree:
             T[6:, idx] = np.eye(terms.n)
             R += T.T @ np.concatenate([loads.force, loads.moment, Q])
             M += T.T @ self.body_mass(j, moments) @ T
-            Cu[idx, idx] += gyro  # 2 ∫Φᵀ ω̃ Φ dm: the Coriolis part of ∂R/∂u
+            if gyroscopic:
+                Cu[idx, idx] += gyro
             Kq[idx, idx] += stiff
             frames.append((frame, g_body))
             own_loads.append(loads)
@@ -466,12 +472,12 @@ class Tree:
         return [(k["theta"], k["A"], k["R"]) for k in self.kinematics(t, q, u)]
 
     def probe_state(self, t, q, u, udot):
-        """(frames, per body the joint's force on it (body frame) and torque about its axis,
-        energies) at one instant: what the probes record."""
+        """(per body its joint angle, per body the joint's force on it (body frame) and torque
+        about its axis, energies) at one instant: what the probes record."""
         kin = self.kinematics(t, q, u)
         reactions = self.joint_reactions(t, q, u, udot, kin)
         loads = [(force, float(b.joint.axis @ moment)) for b, (force, moment) in zip(self.bodies, reactions)]
-        return [(k["theta"], k["A"], k["R"]) for k in kin], loads, self.energies(t, q, u, kin)
+        return [k["theta"] for k in kin], loads, self.energies(t, q, u, kin)
 
     def held(self, t, q) -> Tree:
         """This tree with every joint and slide locked where it is at (t, q): its only
