@@ -465,7 +465,10 @@ def frequencies(plan: RunPlan, comm: MPI.Comm = MPI.COMM_WORLD, spins=()) -> dic
         if len(spins):
             if bplan.correction_states:
                 body.add_static_corrections([body.unit_load_form(s) for s in bplan.correction_states])
-            records.append(BodyRun(bplan, body, body.reduce(bplan.n_modes, bplan.stiffening_states), None, None))
+            states = bplan.stiffening_states
+            if plan.fast_path:  # a single link spins about its own joint: its K_σ is the centrifugal state's
+                states = ("omega_z2",) if bplan.geometric_stiffening else ()
+            records.append(BodyRun(bplan, body, body.reduce(bplan.n_modes, states), None, None))
     if not len(spins):
         return result
     bodies = tree_bodies(plan, records)
