@@ -34,6 +34,7 @@ from flexcreep.fem.quadrature import QuadratureBridge
 from flexcreep.io.probes import ProbeSeries
 from flexcreep.io.xdmf import BodyXDMF
 from flexcreep.materials.creep import CreepLaw
+from flexcreep.materials.return_mapping import CreepState
 from flexcreep.materials.thermal import TemperatureField
 from flexcreep.multibody.body import EigenstrainLoad
 from flexcreep.multibody.integrators import GeneralizedAlpha, State
@@ -138,9 +139,9 @@ def build_body(plan: BodyPlan, comm: MPI.Comm, timer: Timer) -> FlexibleBody:
 
 @dataclass
 class BodyRun:
-    """One body through the per-body pipeline: mesh → operators → (creep phase) → correction
-    vectors → modes → its eigenstrain and creep provider (``eigen``, ``dynamic``), which own
-    their state; ``load`` is what the tree sees of them (multibody.body.EigenstrainLoad)."""
+    """One body through the per-body pipeline (prepare_bodies): its eigenstrain and creep
+    providers (``eigen``, ``dynamic``) own their state; ``load`` is what the tree sees of them
+    (multibody.body.EigenstrainLoad)."""
 
     plan: BodyPlan
     fe: FlexibleBody
@@ -163,41 +164,70 @@ def held_pose(plan: RunPlan, j: int) -> float | None:
     return bplan.motion.angle(0.0) if bplan.motion is not None else bplan.initial_angle
 
 
-def prepare_body(plan: RunPlan, j: int, comm: MPI.Comm, timer: Timer, out: Path, progress: bool) -> BodyRun:
-    """Body j of the plan through the per-body pipeline (BodyRun)."""
+def held_static_load(plan: RunPlan, j: int, bodies: list[FlexibleBody]):
+    """The assembled static load on body j held for its creep phase (PETSc vector), or None
+    where this version has none: its weight at its held pose for a body on ground that
+    carries no other (held_pose). ``bodies``: every body of the plan, meshed with its modes
+    (what the statics of a whole tree at its pose needs)."""
+    pose = held_pose(plan, j)
+    if pose is None:
+        return None
+    return held_gravity_load(bodies[j], plan.gravity, pose, plan.bodies[j].joint_axis)
+
+
+@dataclass
+class CreepStart:
+    """Where a creeping body's creep begins: the end of its creep phase (or, without one, its
+    elastic state under its held load: a phase of length 0), or a virgin state where it has no
+    held load; ``thermal``: its eigenstrains on the eigenmode basis the phase used."""
+
+    thermal: Eigenstrains
+    phase: CreepResult | None = None
+    fresh: CreepState | None = None
+
+
+def creep_start(plan: RunPlan, j: int, bodies: list[FlexibleBody], comm: MPI.Comm, timer: Timer, out: Path,
+                progress: bool) -> CreepStart | None:
+    """The creep phase of body j (or its start of dynamic creep); None if it does not creep.
+    A failed phase writes its history and raises RunFailed."""
+    bplan, body = plan.bodies[j], bodies[j]
+    if bplan.creep_law is None or (plan.creep_phase is None and not bplan.creep_during_dynamics):
+        return None
+    model = body.element_model
+    thermal = Eigenstrains(QuadratureBridge(body), bplan.model.material, model, bplan.temperature,
+                           bplan.thermal_shock, alpha_table=bplan.model.alpha_table)
+    history = out / ("creep.csv" if len(plan.bodies) == 1 else f"{bplan.name}.creep.csv")
+    with timer.phase("creep phase"):
+        try:
+            external = held_static_load(plan, j, bodies)
+            if external is None:  # dynamic creep only (validation refuses a creep phase here)
+                return CreepStart(thermal, fresh=new_creep_state(bplan, thermal.bridge, model))
+            phase = plan.creep_phase or CreepPhasePlan(0.0, held_pose(plan, j))
+            result = creep_phase(body, thermal.bridge, thermal, bplan, phase, external, progress=progress)
+        except CreepPhaseFailed as err:
+            if comm.rank == 0:
+                err.history.write_csv(history)
+            raise RunFailed(f"{plan.name}: {err}; the creep history so far is in {history}") from None
+    if plan.creep_phase is not None and comm.rank == 0:
+        result.history.write_csv(history)
+    return CreepStart(thermal, phase=result)
+
+
+def prepare_body(plan: RunPlan, j: int, body: FlexibleBody, start: CreepStart | None, timer: Timer) -> BodyRun:
+    """Body j of the plan (meshed, with its modes) from its creep start through correction
+    vectors and reduction to its eigenstrain and creep providers (BodyRun)."""
     bplan = plan.bodies[j]
-    body = build_body(bplan, comm, timer)
     material, model = bplan.model.material, body.element_model
-    creep = fresh = None
-    if bplan.creep_law is not None and (plan.creep_phase is not None or bplan.creep_during_dynamics):
-        pose = held_pose(plan, j)
-        thermal = Eigenstrains(QuadratureBridge(body), material, model, bplan.temperature, bplan.thermal_shock,
-                               alpha_table=bplan.model.alpha_table)
-        if pose is None:  # dynamic creep from a fresh state (validation refuses a creep phase here)
-            fresh = new_creep_state(bplan, thermal.bridge, model)
-        else:
-            # without a creep phase, dynamic creep starts from the elastic state at the pose: a phase of length 0
-            phase = plan.creep_phase or CreepPhasePlan(0.0, pose)
-            history = out / ("creep.csv" if len(plan.bodies) == 1 else f"{bplan.name}.creep.csv")
-            with timer.phase("creep phase"):
-                try:
-                    external = held_gravity_load(body, plan.gravity, phase.pose, bplan.joint_axis)
-                    creep = creep_phase(body, thermal.bridge, thermal, bplan, phase, external, progress=progress)
-                except CreepPhaseFailed as err:
-                    if comm.rank == 0:
-                        err.history.write_csv(history)
-                    raise RunFailed(f"{plan.name}: {err}; the creep history so far is in {history}") from None
-            if plan.creep_phase is not None and comm.rank == 0:
-                creep.history.write_csv(history)
+    creep = None if start is None else start.phase
     with timer.phase("assembly"):
         corrections = []
         if bplan.temperature is not None and bplan.thermal_correction:
             eps_th = body.thermal_strain(bplan.temperature)
             corrections.append(body.eigenstrain_load_form(body.normal_eigenstress(eps_th)))
         if plan.creep_phase is not None and creep is not None:  # the crept shape: the basis holds the phase's end
-            corrections.append(creep.statics.load_vector(thermal.eigenstress(creep.eigenstrain)))
+            corrections.append(creep.statics.load_vector(start.thermal.eigenstress(creep.eigenstrain)))
         if creep is not None and bplan.creep_during_dynamics and bplan.creep_correction:  # the creep to come
-            corrections.append(creep_increment_load(creep, thermal, plan.dt))
+            corrections.append(creep_increment_load(creep, start.thermal, plan.dt))
         corrections += [body.unit_load_form(s) for s in bplan.correction_states]
         if corrections:
             body.add_static_corrections(corrections)
@@ -205,12 +235,22 @@ def prepare_body(plan: RunPlan, j: int, comm: MPI.Comm, timer: Timer, out: Path,
         eigen = Eigenstrains(QuadratureBridge(body), material, model, bplan.temperature, bplan.thermal_shock,
                              frozen=None if creep is None else creep.eigenstrain, alpha_table=bplan.model.alpha_table)
     dynamic = None
-    if bplan.creep_during_dynamics and (creep is not None or fresh is not None):
-        dynamic = DynamicCreep(fresh if creep is None else creep.state, eigen, 0.0 if creep is None else creep.t_final)
+    if start is not None and bplan.creep_during_dynamics:
+        dynamic = DynamicCreep(start.fresh if creep is None else creep.state, eigen,
+                               0.0 if creep is None else creep.t_final)
     load = None
     if eigen.active:
         load = EigenstrainLoad(eigen.load(0.0) if eigen.steady and dynamic is None else eigen.load)
     return BodyRun(bplan, body, reduced, eigen, load, creep, dynamic)
+
+
+def prepare_bodies(plan: RunPlan, comm: MPI.Comm, timer: Timer, out: Path, progress: bool) -> list[BodyRun]:
+    """The per-body pipeline of every body: mesh → operators → modes (all bodies first, so that
+    a creep phase may see the whole tree) → creep phase → correction vectors → reduction →
+    eigenstrain and creep providers."""
+    fe = [build_body(bplan, comm, timer) for bplan in plan.bodies]
+    starts = [creep_start(plan, j, fe, comm, timer, out, progress) for j in range(len(fe))]
+    return [prepare_body(plan, j, fe[j], starts[j], timer) for j in range(len(fe))]
 
 
 def tree_bodies(plan: RunPlan, bodies: list[BodyRun]) -> list[TreeBody]:
@@ -302,7 +342,7 @@ def run(plan: RunPlan, out: Path, comm: MPI.Comm = MPI.COMM_WORLD, progress: boo
     comm.barrier()
     timer = Timer()
     t_start = time.perf_counter()
-    bodies = [prepare_body(plan, j, comm, timer, out, progress) for j in range(len(plan.bodies))]
+    bodies = prepare_bodies(plan, comm, timer, out, progress)
     system = multibody_system(plan, tree_bodies(plan, bodies))
     q0, u0 = np.zeros(system.n), np.zeros(system.n)
     for j, i in system.joint_index.items():
