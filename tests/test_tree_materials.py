@@ -112,3 +112,34 @@ def test_thermal_bending_of_a_tree_body_has_the_curvature_alpha_dT_over_h(tmp_pa
     error = np.abs(p["forearm_tip_uy"] - expected).max() / abs(expected)
     print(f"tip deflection {p['forearm_tip_uy'][-1]:.6e} m, free thermal bending {expected:.6e} m, error {error:.2e}")
     assert error <= 1e-2
+
+
+def test_static_start_of_a_held_tree_stays_still(tmp_path):
+    """demos/two_link_arm.toml with both joints locked (shoulder 0, elbow −0.3 rad) and a hot,
+    E(T)-softened forearm, started at simulation.initial = static_gravity, ρ∞ = 1 (no numerical
+    damping): the start is the static equilibrium of the whole tree, so nothing moves — every
+    tip deflection and joint reaction stays at its initial value to 1e-8 of it over 0.05 s
+    (Newton starts each step from the equilibrium: any residual of the static start above
+    its tolerance would set the undamped tree ringing; from rest, cold, it rings by more than
+    its static sag under gravity, checked too)."""
+    raw = raw_scene("two_link_arm")
+    upper, fore = raw["bodies"]
+    upper["joint"] = {"angle": "0"}
+    fore["joint"] = {"angle": "-0.3"}
+    del fore["material"]["E"]
+    fore["material"].update(alpha=1.2e-5, E_table=[[293.15, 2.0e11], [900.0, 1.5e11]])
+    fore["temperature"] = {"kind": "linear", "value": 700.0, "gradient": [-300.0, 0.0, 0.0]}
+    raw["simulation"].update(initial="static_gravity", t_end=0.05, rho_inf=1.0)
+    raw["output"] = NO_FILES
+    p = probes(raw, tmp_path)
+    for column in ("upper_arm_tip_uy", "forearm_tip_ux", "forearm_tip_uy", "upper_arm_joint_torque",
+                   "forearm_joint_torque", "upper_arm_joint_Fy"):
+        drift = np.abs(p[column] - p[column][0]).max() / abs(p[column][0])
+        print(f"{column}: initial {p[column][0]:.6e}, drift {drift:.1e}")
+        assert drift <= 1e-8
+    del fore["temperature"], fore["material"]["E_table"]
+    fore["material"]["E"] = 2.0e11
+    cold = probes(raw, tmp_path / "cold")["forearm_tip_uy"]
+    raw["simulation"]["initial"] = "rest"
+    ringing = probes(raw, tmp_path / "rest")["forearm_tip_uy"]
+    assert np.abs(ringing - cold[0]).max() > 0.5 * abs(cold[0]) > 0
