@@ -48,7 +48,7 @@ QUICK = ["creep_phase.duration=1e4", *QUICK_SWING]
 def tip_series(scene: Path, out: Path, overrides: list[str]):
     summary = run(build(schema.load(scene, [*QUIET, *overrides])), out, MPI.COMM_WORLD, progress=False)
     header, data = read_csv(out / "probes.csv")
-    return data[:, 0], data[:, header.index("tip_uy")], summary
+    return data[:, 0], data[:, header.index("link_tip_uy")], summary
 
 
 def main() -> None:
@@ -68,7 +68,7 @@ def main() -> None:
             t2, steel, _ = tip_series(calibrated, out / f"sim{number}_calibrated", quick)
         if MPI.COMM_WORLD.rank:
             continue
-        sag = summary["creep_phase"]["final"]["tip_uy"]
+        sag = summary["bodies"]["link"]["creep_phase"]["final"]["tip_uy"]
         fig, ax = plt.subplots(figsize=(6.5, 4))
         ax.plot(t0, 1e3 * plain, "k-", label="without creep")
         ax.plot(t1, 1e3 * crept, "k--", label="with creep (1.5e6 s, Andrade, k = 0.75)")

@@ -19,7 +19,14 @@ from mpi4py import MPI
 
 from flexcreep.coupling.dynamic_creep import DynamicCreep
 from flexcreep.coupling.eigenstrains import Eigenstrains
-from flexcreep.coupling.phases import CreepPhaseFailed, creep_increment_load, creep_phase, held_gravity_load
+from flexcreep.coupling.phases import (
+    CreepPhaseFailed,
+    CreepResult,
+    creep_increment_load,
+    creep_phase,
+    held_gravity_load,
+    new_creep_state,
+)
 from flexcreep.fem._compat import DOLFINX_VERSION
 from flexcreep.fem.body import BodyModel, FlexibleBody
 from flexcreep.fem.mesh import LinkGeometry, MeshSpec, link_mesh, msh_path
@@ -29,10 +36,13 @@ from flexcreep.io.pictures import peak_pictures
 from flexcreep.io.probes import ProbeSeries
 from flexcreep.io.xdmf import BodyXDMF
 from flexcreep.materials.creep import CreepLaw
+from flexcreep.materials.material import CreepState
 from flexcreep.materials.thermal import TemperatureField
+from flexcreep.multibody.body import EigenstrainLoad
 from flexcreep.multibody.integrators import GeneralizedAlpha, State
 from flexcreep.multibody.loads import AppliedLoad, load_work, modal_damping, rayleigh_damping
 from flexcreep.multibody.motion import PrescribedAngle
+from flexcreep.multibody.reduced_body import ReducedBody
 from flexcreep.multibody.system import SwingingLink
 from flexcreep.multibody.tree import FreeSlide, Joint, Tree, TreeBody, spinning_eigenvalues
 
@@ -109,8 +119,9 @@ class RunPlan:
     xdmf: bool = True
     plots: bool = True
     active_terms: dict[str, str] = field(default_factory=dict)  # term -> why it is active
+    body_terms: dict[str, dict[str, str]] = field(default_factory=dict)  # body -> term -> why (or why not)
     creep_phase: CreepPhasePlan | None = None
-    tree: bool = False  # several bodies, free or sliding joints, other axes: the tree path
+    fast_path: bool = True  # integrate a single driven link with SwingingLink (equal to the tree, faster)
 
 
 class RunFailed(RuntimeError):
@@ -147,130 +158,332 @@ def build_body(plan: BodyPlan, comm: MPI.Comm, timer: Timer) -> FlexibleBody:
     return body
 
 
-def probe_columns(dim: int, dynamic_creep: bool = False) -> list[str]:
-    tip = [f"tip_u{c}" for c in "xyz"[:dim]]
-    return tip + ["joint_torque", "joint_Fx", "joint_Fy", "energy_kinetic", "energy_strain",
-                  "energy_gravity", "energy_total", "joint_work"] + (["creep_p_max"] if dynamic_creep else [])
+@dataclass
+class BodyRun:
+    """One body through the per-body pipeline (prepare_bodies): its eigenstrain and creep
+    providers (``eigen``, ``dynamic``) own their state; ``load`` is what the tree sees of them
+    (multibody.body.EigenstrainLoad)."""
+
+    plan: BodyPlan
+    fe: FlexibleBody
+    reduced: ReducedBody
+    eigen: Eigenstrains
+    load: EigenstrainLoad | None
+    creep: CreepResult | None = None  # the end of its creep phase (or the elastic start of dynamic creep)
+    dynamic: DynamicCreep | None = None  # creep evolving with the dynamics
+    damping: np.ndarray | None = None  # structural damping of its modal rates (multibody.loads)
+    loads: list[AppliedLoad] = field(default_factory=list)  # its applied loads at their sites
 
 
-def run(plan: RunPlan, out: Path, comm: MPI.Comm = MPI.COMM_WORLD, progress: bool = True) -> dict:
-    """Run the plan, write ``out``/summary.json, probes.csv, XDMF and plots; return the summary."""
-    out = Path(out)
-    if comm.rank == 0:
-        out.mkdir(parents=True, exist_ok=True)
-    comm.barrier()
-    timer = Timer()
-    t_start = time.perf_counter()
-    if plan.tree:
-        return _run_tree(plan, out, comm, progress, timer, t_start)
-    (bplan,) = plan.bodies
-    body = build_body(bplan, comm, timer)
+def held_pose(plan: RunPlan, j: int) -> float | None:
+    """The joint angle at which body j is held for its creep phase, if the held static load
+    is its own weight alone (a body on ground without children; the first body's pose is the
+    scene's creep_phase.pose), else None: its load comes from the whole tree's statics."""
+    bplan = plan.bodies[j]
+    if bplan.parent >= 0 or any(b.parent == j for b in plan.bodies):
+        return None
+    if j == 0 and plan.creep_phase is not None:
+        return plan.creep_phase.pose
+    return bplan.motion.angle(0.0) if bplan.motion is not None else bplan.initial_angle
+
+
+def held_static_load(plan: RunPlan, j: int, bodies: list[FlexibleBody]):
+    """The assembled static load on body j held for its creep phase (PETSc vector), or None
+    where this version has none: its weight at its held pose for a body on ground that
+    carries no other (held_pose). ``bodies``: every body of the plan, meshed with its modes
+    (what the statics of a whole tree at its pose needs)."""
+    pose = held_pose(plan, j)
+    if pose is None:
+        return None
+    return held_gravity_load(bodies[j], plan.gravity, pose, plan.bodies[j].joint_axis)
+
+
+@dataclass
+class CreepStart:
+    """Where a creeping body's creep begins: the end of its creep phase (or, without one, its
+    elastic state under its held load: a phase of length 0), or a virgin state where it has no
+    held load; ``thermal``: its eigenstrains on the eigenmode basis the phase used."""
+
+    thermal: Eigenstrains
+    phase: CreepResult | None = None
+    fresh: CreepState | None = None
+
+
+def creep_start(plan: RunPlan, j: int, bodies: list[FlexibleBody], comm: MPI.Comm, timer: Timer, out: Path,
+                progress: bool) -> CreepStart | None:
+    """The creep phase of body j (or its start of dynamic creep); None if it does not creep.
+    A failed phase writes its history and raises RunFailed."""
+    bplan, body = plan.bodies[j], bodies[j]
+    if bplan.creep_law is None or (plan.creep_phase is None and not bplan.creep_during_dynamics):
+        return None
+    model = body.element_model
+    thermal = Eigenstrains(QuadratureBridge(body), bplan.model.material, model, bplan.temperature,
+                           bplan.thermal_shock, alpha_table=bplan.model.alpha_table)
+    history = out / ("creep.csv" if len(plan.bodies) == 1 else f"{bplan.name}.creep.csv")
+    with timer.phase("creep phase"):
+        try:
+            external = held_static_load(plan, j, bodies)
+            if external is None:  # dynamic creep only (validation refuses a creep phase here)
+                return CreepStart(thermal, fresh=new_creep_state(bplan, thermal.bridge, model))
+            phase = plan.creep_phase or CreepPhasePlan(0.0, held_pose(plan, j))
+            result = creep_phase(body, thermal.bridge, thermal, bplan, phase, external, progress=progress)
+        except CreepPhaseFailed as err:
+            if comm.rank == 0:
+                err.history.write_csv(history)
+            raise RunFailed(f"{plan.name}: {err}; the creep history so far is in {history}") from None
+    if plan.creep_phase is not None and comm.rank == 0:
+        result.history.write_csv(history)
+    return CreepStart(thermal, phase=result)
+
+
+def prepare_body(plan: RunPlan, j: int, body: FlexibleBody, start: CreepStart | None, timer: Timer) -> BodyRun:
+    """Body j of the plan (meshed, with its modes) from its creep start through correction
+    vectors and reduction to its eigenstrain and creep providers (BodyRun)."""
+    bplan = plan.bodies[j]
     material, model = bplan.model.material, body.element_model
-    creep = None
-    if bplan.creep_law is not None and (plan.creep_phase is not None or bplan.creep_during_dynamics):
-        # without a creep phase, dynamic creep starts from the elastic state at θ(0): a phase of length 0
-        phase = plan.creep_phase or CreepPhasePlan(0.0, bplan.motion.angle(0.0))
-        with timer.phase("creep phase"):
-            thermal = Eigenstrains(QuadratureBridge(body), material, model, bplan.temperature, bplan.thermal_shock,
-                                   alpha_table=bplan.model.alpha_table)
-            try:
-                external = held_gravity_load(body, plan.gravity, phase.pose)
-                creep = creep_phase(body, thermal.bridge, thermal, bplan, phase, external, progress=progress)
-            except CreepPhaseFailed as err:
-                if comm.rank == 0:
-                    err.history.write_csv(out / "creep.csv")
-                raise RunFailed(f"{plan.name}: {err}; the creep history so far is in {out / 'creep.csv'}") from None
-        if plan.creep_phase is not None and comm.rank == 0:
-            creep.history.write_csv(out / "creep.csv")
+    creep = None if start is None else start.phase
     with timer.phase("assembly"):
         corrections = []
         if bplan.temperature is not None and bplan.thermal_correction:
             eps_th = body.thermal_strain(bplan.temperature)
             corrections.append(body.eigenstrain_load_form(body.normal_eigenstress(eps_th)))
         if plan.creep_phase is not None and creep is not None:  # the crept shape: the basis holds the phase's end
-            corrections.append(creep.statics.load_vector(thermal.eigenstress(creep.eigenstrain)))
+            corrections.append(creep.statics.load_vector(start.thermal.eigenstress(creep.eigenstrain)))
         if creep is not None and bplan.creep_during_dynamics and bplan.creep_correction:  # the creep to come
-            corrections.append(creep_increment_load(creep, thermal, plan.dt))
+            corrections.append(creep_increment_load(creep, start.thermal, plan.dt))
         corrections += [body.unit_load_form(s) for s in bplan.correction_states]
+        for load in bplan.loads if bplan.load_corrections else ():
+            if not isinstance(load.at, list):  # a point has no finite-element load of its own
+                forces, moments = body.region_unit_loads(load.at, load.name)
+                corrections += [*(forces if load.force is not None else []),
+                                *(moments if load.moment is not None else [])]
         if corrections:
             body.add_static_corrections(corrections)
         reduced = body.reduce(bplan.n_modes, bplan.stiffening_states)
+        loads = [AppliedLoad(body.load_site(load.at, f"{load.name}.at"), load.force, load.moment, load.inertial,
+                             load.name) for load in bplan.loads]
         eigen = Eigenstrains(QuadratureBridge(body), material, model, bplan.temperature, bplan.thermal_shock,
                              frozen=None if creep is None else creep.eigenstrain, alpha_table=bplan.model.alpha_table)
     dynamic = None
-    if creep is not None and bplan.creep_during_dynamics:
-        dynamic = DynamicCreep(creep.state, eigen, creep.t_final)
+    if start is not None and bplan.creep_during_dynamics:
+        dynamic = DynamicCreep(start.fresh if creep is None else creep.state, eigen,
+                               0.0 if creep is None else creep.t_final)
     load = None
     if eigen.active:
-        load = eigen.load(0.0) if eigen.steady and dynamic is None else eigen.load
-    system = SwingingLink(reduced, bplan.motion, plan.gravity, load)
+        load = EigenstrainLoad(eigen.load(0.0) if eigen.steady and dynamic is None else eigen.load)
+    damping = None
+    if bplan.damping is not None:
+        kind, values = bplan.damping
+        damping = modal_damping(reduced, values) if kind == "ratio" else rayleigh_damping(reduced, *values)
+    return BodyRun(bplan, body, reduced, eigen, load, creep, dynamic, damping, loads)
+
+
+def prepare_bodies(plan: RunPlan, comm: MPI.Comm, timer: Timer, out: Path, progress: bool) -> list[BodyRun]:
+    """The per-body pipeline of every body: mesh → operators → modes (all bodies first, so that
+    a creep phase may see the whole tree) → creep phase → correction vectors → reduction →
+    eigenstrain and creep providers."""
+    fe = [build_body(bplan, comm, timer) for bplan in plan.bodies]
+    starts = [creep_start(plan, j, fe, comm, timer, out, progress) for j in range(len(fe))]
+    return [prepare_body(plan, j, fe[j], starts[j], timer) for j in range(len(fe))]
+
+
+def tree_bodies(plan: RunPlan, bodies: list[BodyRun], timer: Timer) -> list[TreeBody]:
+    """The TreeBody records of the plan's bodies: joints, attachments (the parent's tip-face
+    centre, or any site of it: FlexibleBody.load_site), eigenstrain loads, damping, applied loads."""
+    out = []
+    for b in bodies:
+        bplan = b.plan
+        joint = (Joint(prescribed=bplan.motion, axis=bplan.joint_axis) if bplan.motion is not None
+                 else replace(bplan.free_joint, axis=bplan.joint_axis))
+        if bplan.slide is not None:
+            joint.slide, joint.slide_axis = bplan.slide, bplan.slide_axis
+        own = dict(eigenstrain=b.load, damping=b.damping, loads=b.loads)
+        if bplan.parent < 0:
+            out.append(TreeBody(b.reduced, joint, **own))
+        elif bplan.attach == "tip":
+            parent, geometry = bodies[bplan.parent].reduced, plan.bodies[bplan.parent].geometry
+            out.append(TreeBody(b.reduced, joint, parent=bplan.parent, attach=np.array([geometry.length, 0, 0]),
+                                attach_displacement=parent.probes["tip"],
+                                attach_rotation=parent.probes["tip_rotation"], **own))
+        else:
+            with timer.phase("assembly"):
+                site = bodies[bplan.parent].fe.load_site(bplan.attach, f"{bplan.name}.attach")
+            out.append(TreeBody(b.reduced, joint, parent=bplan.parent, attach=site.point,
+                                attach_displacement=site.displacement, attach_rotation=site.rotation, **own))
+    return out
+
+
+def multibody_system(plan: RunPlan, records: list[TreeBody]):
+    """The tree of the bodies, or its proven fast path (SwingingLink.of_tree) where it fits."""
+    link = SwingingLink.of_tree(records, plan.gravity) if plan.fast_path else None
+    return link if link is not None else Tree(records, plan.gravity)
+
+
+class Probes:
+    """The one probe schema of every scene, per body ``B``: ``B_tip_ux, B_tip_uy[, B_tip_uz]``
+    (mean tip-face displacement, body frame; none for a rigid body), ``B_angle`` (joint
+    angle), ``B_slide`` (a free slide's ζ), ``B_joint_torque`` (about the joint axis) and
+    ``B_joint_Fx, B_joint_Fy[, B_joint_Fz]`` (the joint's force on the body and all it
+    carries, body frame); then ``energy_kinetic, energy_strain, energy_gravity,
+    energy_springs, energy_total`` of the whole tree; then per body on a prescribed joint
+    ``B_joint_work`` (the drive torque's work ∫τθ̇ dt, trapezoidal), per damped body
+    ``B_energy_damping`` (the energy dissipated so far), per loaded body ``B_load_work`` (the work
+    of its applied loads), and per body creeping in the dynamics ``B_creep_p_max`` (its largest
+    equivalent creep strain). (Damped and loaded bodies always run on the Tree.)"""
+
+    ENERGIES = ("kinetic", "strain", "gravity", "springs")
+
+    def __init__(self, plan: RunPlan, bodies: list[BodyRun], system):
+        self.plan, self.bodies, self.system = plan, bodies, system
+        columns, self._layout = [], []
+        for j, b in enumerate(bodies):
+            d, name = b.fe.dim, b.plan.name
+            tip = 0 if b.reduced.rigid else d
+            modal = system.modal_index[j]
+            slide = system.slide_index.get(j)
+            self._layout.append((b.reduced.probes["tip"][:tip], slice(modal[0], modal[-1] + 1) if tip else None,
+                                 slide, d))
+            columns += [f"{name}_tip_u{c}" for c in "xyz"[:tip]] + [f"{name}_angle"]
+            columns += [f"{name}_slide"] if slide is not None else []
+            columns += [f"{name}_joint_torque"] + [f"{name}_joint_F{c}" for c in "xyz"[:d]]
+        columns += [f"energy_{e}" for e in self.ENERGIES] + ["energy_total"]
+        self._driven = [(j, b.plan.motion) for j, b in enumerate(bodies) if b.plan.motion is not None]
+        self._creeping = [b.dynamic for b in bodies if b.dynamic is not None]
+        columns += [f"{bodies[j].plan.name}_joint_work" for j, _ in self._driven]
+        self._damped = [j for j, b in enumerate(bodies) if b.damping is not None]
+        self._loaded = [j for j, b in enumerate(bodies) if b.loads]
+        columns += [f"{bodies[j].plan.name}_energy_damping" for j in self._damped]
+        columns += [f"{bodies[j].plan.name}_load_work" for j in self._loaded]
+        columns += [f"{bodies[j].plan.name}_creep_p_max" for j, _ in enumerate(bodies) if bodies[j].dynamic]
+        self.series = ProbeSeries(columns)
+        self.work = [0.0] * len(self._driven)
+        self._power = None
+        self.dissipated = np.zeros(len(self._damped) + len(self._loaded))
+        self._last = None  # q, damping forces and load states of the last recorded step
+
+    def _dissipation(self, s: State) -> list[float]:
+        """Dissipated energy, ½(F_n + F_n+1)·(q_n+1 − q_n) per step (exactly what the trapezoidal
+        rule, ρ∞ = 1, takes out of a linear system), and the loads' work (multibody.loads.load_work)."""
+        if not self.dissipated.size:
+            return []
+        damping, loads = self.system.damping_forces(s.v), self.system.load_states(s.t, s.q, s.v)
+        if self._last is not None:
+            q, damping_before, loads_before = self._last
+            nd = len(self._damped)
+            self.dissipated[:nd] += [0.5 * (damping[j] + damping_before[j]) @ (s.q - q) for j in self._damped]
+            self.dissipated[nd:] += [load_work(loads_before[j], loads[j]) for j in self._loaded]
+        self._last = s.q, damping, loads
+        return self.dissipated.tolist()
+
+    def record(self, s: State) -> None:
+        angles, loads, energy = self.system.probe_state(s.t, s.q, s.v, s.qdd)
+        power = [loads[j][1] * motion.rate(s.t) for j, motion in self._driven]
+        if self._power is not None:
+            half_dt = 0.5 * self.plan.dt
+            self.work = [w + half_dt * (p + p_prev) for w, p, p_prev in zip(self.work, power, self._power)]
+        self._power = power
+        values = []
+        for (tip, modal, slide, d), theta, (force, torque) in zip(self._layout, angles, loads):
+            if modal is not None:
+                values += (tip @ s.q[modal]).tolist()
+            values.append(theta)
+            if slide is not None:
+                values.append(s.q[slide])
+            values.append(torque)
+            values += force[:d].tolist()
+        values += [energy[e] for e in self.ENERGIES] + [sum(energy.values())]
+        self.series.record(s.t, values + self.work + self._dissipation(s)
+                           + [dynamic.p_max for dynamic in self._creeping])
+
+
+def run(plan: RunPlan, out: Path, comm: MPI.Comm = MPI.COMM_WORLD, progress: bool = True) -> dict:
+    """Run the plan, write ``out``/summary.json, probes.csv, XDMF and plots; return the summary.
+    Every scene takes the same way: each body through prepare_body, the bodies into one tree
+    (multibody.tree, or its fast path), one time loop, one probe schema (Probes)."""
+    out = Path(out)
+    if comm.rank == 0:
+        out.mkdir(parents=True, exist_ok=True)
+    comm.barrier()
+    timer = Timer()
+    t_start = time.perf_counter()
+    bodies = prepare_bodies(plan, comm, timer, out, progress)
+    system = multibody_system(plan, tree_bodies(plan, bodies, timer))
+    q0, u0 = np.zeros(system.n), np.zeros(system.n)
+    for j, i in system.joint_index.items():
+        q0[i], u0[i] = plan.bodies[j].initial_angle, plan.bodies[j].initial_rate
+    for j, i in system.slide_index.items():
+        q0[i], u0[i] = plan.bodies[j].initial_slide, plan.bodies[j].initial_slide_rate
+    q0 = system.initial_coordinates(plan.initial, 0.0, q0, u0)
     integrator = GeneralizedAlpha(plan.rho_inf, plan.dt, rtol=plan.newton_rtol)
-    n = reduced.n_modes
-    q0 = system.initial_deflection(plan.initial, 0.0)
-    state = integrator.initial_state(system, 0.0, q0, np.zeros(n))
-    tip = reduced.probes["tip"][: body.dim]
-    series = ProbeSeries(probe_columns(body.dim, dynamic is not None))
-    work = 0.0
-    power_prev = None
+    state = integrator.initial_state(system, 0.0, q0, u0)
+    probes = Probes(plan, bodies, system)
 
-    def record(s: State):
-        nonlocal work, power_prev
-        d = system.diagnostics(s.t, s.q, s.v, s.qdd)
-        power = d.joint_torque * bplan.motion.rate(s.t)
-        if power_prev is not None:
-            work += 0.5 * (power + power_prev) * plan.dt
-        power_prev = power
-        series.record(s.t, [*(tip @ s.q), d.joint_torque, d.joint_force[0], d.joint_force[1],
-                            d.kinetic, d.strain, d.gravity, d.energy, work] + ([dynamic.p_max] if dynamic else []))
-
-    cell_fields = (("von_mises",) + (("temperature",) if bplan.temperature is not None else ())
-                   + (("creep_strain",) if creep is not None else ()))
-    writer = BodyXDMF(body, out / f"{bplan.name}.xdmf", eigen.bridge, cell_fields) if plan.xdmf else None
+    writers = []
+    if plan.xdmf:
+        for b in bodies:
+            fields = (("von_mises",) + (("temperature",) if b.plan.temperature is not None else ())
+                      + (("creep_strain",) if b.creep is not None or b.dynamic is not None else ()))
+            writers.append(BodyXDMF(b.fe, out / f"{b.plan.name}.xdmf", b.eigen.bridge, fields))
 
     def write(s: State):
-        fields = {"von_mises": eigen.von_mises(s.t, s.q)}
-        if bplan.temperature is not None:
-            fields["temperature"] = eigen.temperature_at(s.t)
-        if creep is not None:
-            fields["creep_strain"] = creep.state.p
-        writer.write(s.t, s.q, system.frame(s.t).rotation, fields)
+        for j, (b, writer, (_, A, R)) in enumerate(zip(bodies, writers, system.frames(s.t, s.q, s.v))):
+            eta = s.q[system.modal_index[j]]
+            fields = {"von_mises": b.eigen.von_mises(s.t, eta)}
+            if b.plan.temperature is not None:
+                fields["temperature"] = b.eigen.temperature_at(s.t)
+            if b.dynamic is not None or b.creep is not None:
+                fields["creep_strain"] = (b.creep.state if b.dynamic is None else b.dynamic.state).p
+            writer.write(s.t, eta, A, fields, origin=R)
+
+    creeping = [(j, b.dynamic) for j, b in enumerate(bodies) if b.dynamic is not None]
 
     def advance(s: State):
         with timer.phase("dynamic creep"):
-            dynamic.advance(s.t, s.q)
+            for j, dynamic in creeping:
+                dynamic.advance(s.t, s.q[system.modal_index[j]])
 
     try:
-        state, steps_done, error = _time_loop(plan, integrator, system, state, record,
-                                              write if writer else None, timer, progress, comm,
-                                              advance if dynamic else None)
+        state, steps_done, error = _time_loop(plan, integrator, system, state, probes.record,
+                                              write if writers else None, timer, progress, comm,
+                                              advance if creeping else None)
     finally:
-        if writer:
+        for writer in writers:
             writer.close()
-    summary = _summary(plan, comm, timer, t_start, state, steps_done, error, series, {
-        bplan.name: {
-            "modes": n,
-            "correction_modes": reduced.n_corrections,
-            "frequencies_hz": reduced.frequencies_hz.tolist(),
-            "mass_kg": reduced.mass,
-            "mesh": str(msh_path(bplan.geometry, bplan.mesh)),
-            "dofs": body.V.dofmap.index_map.size_global * body.V.dofmap.index_map_bs,
-        }
-    })
+    summary = _summary(plan, comm, timer, t_start, state, steps_done, error, probes.series,
+                       {b.plan.name: _body_summary(plan, b, timer, steps_done) for b in bodies})
+    modes = sum(b.reduced.n_modes for b in bodies)
+    kind = "SwingingLink" if isinstance(system, SwingingLink) else "Tree"
+    summary["system"] = kind
+    title = f"{plan.name}: {len(bodies)} bod{'y' if len(bodies) == 1 else 'ies'}, {modes} modes, dt = {plan.dt:g} s"
+    return _finish(out, plan, summary, probes.series, comm, title)
+
+
+def _body_summary(plan: RunPlan, b: BodyRun, timer: Timer, steps_done: int) -> dict:
+    bplan, red = b.plan, b.reduced
+    entry = {
+        "modes": red.n_modes, "correction_modes": red.n_corrections,
+        "frequencies_hz": red.frequencies_hz.tolist(), "mass_kg": red.mass,
+        "mesh": str(msh_path(bplan.geometry, bplan.mesh)),
+        "parent": "ground" if bplan.parent < 0 else plan.bodies[bplan.parent].name,
+        "joint": "prescribed" if bplan.motion is not None else "free", "axis": bplan.joint_axis.tolist(),
+        "dofs": b.fe.V.dofmap.index_map.size_global * b.fe.V.dofmap.index_map_bs,
+    }
+    dynamic, creep = b.dynamic, b.creep
     if dynamic is not None:
-        summary["dynamic_creep"] = {
+        entry["dynamic_creep"] = {
             "p_max_start": dynamic.p_max_start, "p_max_end": dynamic.p_max,
             "p_max_growth": dynamic.p_max - dynamic.p_max_start, "creep_time_start_s": dynamic.start,
             "law": type(bplan.creep_law).__name__, "k": bplan.creep_k,
             "microseconds_per_step": 1e6 * timer.seconds.get("dynamic creep", 0.0) / max(steps_done, 1),
         }
     if plan.creep_phase is not None and creep is not None:
-        summary["creep_phase"] = {
+        entry["creep_phase"] = {
             "duration_s": plan.creep_phase.duration, "pose_rad": plan.creep_phase.pose,
             "steps": creep.steps, "rejected_steps": creep.rejected,
             "final": dict(zip(creep.history.columns, creep.history.data[-1, 1:].tolist())),
             "law": type(bplan.creep_law).__name__, "k": bplan.creep_k,
         }
-    return _finish(out, plan, summary, series, comm, f"{plan.name}: {n} modes, dt = {plan.dt:g} s")
+    return entry
 
 
 def _time_loop(plan, integrator, system, state, record, write, timer, progress, comm, advance=None):
@@ -316,6 +529,7 @@ def _summary(plan, comm, timer, t_start, state, steps_done, error, series, bodie
         "mpi_ranks": comm.size,
         "dolfinx_version": DOLFINX_VERSION,
         "active_terms": plan.active_terms,
+        "body_terms": plan.body_terms,
         "wall_seconds": {**timer.seconds, "total": time.perf_counter() - t_start},
         "microseconds_per_step": 1e6 * loop_seconds / max(steps_done, 1),
         "peak_memory_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
@@ -342,151 +556,36 @@ def _finish(out, plan, summary, series, comm, title) -> dict:
     return summary
 
 
-def build_tree_bodies(plan: RunPlan, comm: MPI.Comm, timer: Timer):
-    """The finite-element bodies of a tree plan, their reductions and their TreeBody records."""
-    fe, reduced, tree_bodies = [], [], []
-    for bplan in plan.bodies:
-        body = build_body(bplan, comm, timer)
-        with timer.phase("assembly"):
-            corrections = [body.unit_load_form(s) for s in bplan.correction_states]
-            for load in bplan.loads if bplan.load_corrections else ():
-                if not isinstance(load.at, list):  # a point has no finite-element load of its own
-                    forces, moments = body.region_unit_loads(load.at, load.name)
-                    corrections += [*(forces if load.force is not None else []),
-                                    *(moments if load.moment is not None else [])]
-            if corrections:
-                body.add_static_corrections(corrections)
-            red = body.reduce(bplan.n_modes, bplan.stiffening_states)
-            loads = [AppliedLoad(body.load_site(load.at, f"{load.name}.at"), load.force, load.moment, load.inertial,
-                                 load.name) for load in bplan.loads]
-        fe.append(body)
-        reduced.append(red)
-        joint = (Joint(prescribed=bplan.motion, axis=bplan.joint_axis) if bplan.motion is not None
-                 else replace(bplan.free_joint, axis=bplan.joint_axis))
-        if bplan.slide is not None:
-            joint.slide, joint.slide_axis = bplan.slide, bplan.slide_axis
-        damping = None
-        if bplan.damping is not None:
-            kind, values = bplan.damping
-            damping = modal_damping(red, values) if kind == "ratio" else rayleigh_damping(red, *values)
-        if bplan.parent < 0:
-            tree_bodies.append(TreeBody(red, joint, damping=damping, loads=loads))
-        elif bplan.attach == "tip":
-            parent, geometry = reduced[bplan.parent], plan.bodies[bplan.parent].geometry
-            tree_bodies.append(TreeBody(red, joint, parent=bplan.parent, attach=np.array([geometry.length, 0, 0]),
-                                        attach_displacement=parent.probes["tip"],
-                                        attach_rotation=parent.probes["tip_rotation"], damping=damping, loads=loads))
-        else:
-            with timer.phase("assembly"):
-                site = fe[bplan.parent].load_site(bplan.attach, f"{bplan.name}.attach")
-            tree_bodies.append(TreeBody(red, joint, parent=bplan.parent, attach=site.point,
-                                        attach_displacement=site.displacement, attach_rotation=site.rotation,
-                                        damping=damping, loads=loads))
-    return fe, reduced, tree_bodies
-
-
-def _run_tree(plan: RunPlan, out: Path, comm: MPI.Comm, progress: bool, timer: Timer, t_start: float) -> dict:
-    """Several bodies, free or sliding joints or other axes: Kane's equations of the tree
-    (multibody.tree)."""
-    fe, reduced, tree_bodies = build_tree_bodies(plan, comm, timer)
-    tree = Tree(tree_bodies, plan.gravity)
-    q0, u0 = np.zeros(tree.n), np.zeros(tree.n)
-    for j, i in tree.joint_index.items():
-        q0[i], u0[i] = plan.bodies[j].initial_angle, plan.bodies[j].initial_rate
-    for j, i in tree.slide_index.items():
-        q0[i], u0[i] = plan.bodies[j].initial_slide, plan.bodies[j].initial_slide_rate
-    integrator = GeneralizedAlpha(plan.rho_inf, plan.dt, rtol=plan.newton_rtol)
-    state = integrator.initial_state(tree, 0.0, q0, u0)
-    names = [b.name for b in plan.bodies]
-    dims = [body.dim for body in fe]
-    tips = [0 if red.rigid else d for red, d in zip(reduced, dims)]  # deflection columns: none if rigid
-    slides = [j in tree.slide_index for j in range(len(names))]  # a free slide: its ζ is a column
-    columns = [f"{n}_{c}" for n, d, tip, slide in zip(names, dims, tips, slides)
-               for c in [*probe_columns(tip)[:tip], "angle", *(["slide"] if slide else []), "joint_torque",
-                         *(f"joint_F{a}" for a in "xyz"[:d])]]
-    energies = ("kinetic", "strain", "gravity", "springs")
-    damped, loaded = sorted(tree.damping), tree.loaded  # energy dissipated, work of the applied loads
-    series = ProbeSeries(columns + [f"energy_{e}" for e in energies] + ["energy_total"]
-                         + [f"{names[j]}_energy_damping" for j in damped] + [f"{names[j]}_load_work" for j in loaded])
-    work = np.zeros(len(damped) + len(loaded))
-    last = []  # q, the damping forces and the load states of the last recorded step
-
-    def accumulate(s: State, kin) -> np.ndarray:
-        """Dissipated energy, ½(F_n + F_n+1)·(q_n+1 − q_n) per step (exactly what the
-        trapezoidal rule, ρ∞ = 1, takes out of a linear system), and the loads' work (load_work)."""
-        damping, loads = tree.damping_forces(s.v), tree.load_states(s.t, s.q, s.v, kin)
-        if last:
-            q, damping_before, loads_before = last
-            work[: len(damped)] += [0.5 * (damping[j] + damping_before[j]) @ (s.q - q) for j in damped]
-            work[len(damped):] += [load_work(loads_before[j], loads[j]) for j in loaded]
-        last[:] = s.q, damping, loads
-        return work
-
-    def record(s: State):
-        kin = tree.kinematics(s.t, s.q, s.v)
-        reactions = tree.joint_reactions(s.t, s.q, s.v, s.qdd, kin)  # body frames, about the joints
-        values = []
-        for j, (red, d, tip, tree_body) in enumerate(zip(reduced, dims, tips, tree_bodies)):
-            values += [*(red.probes["tip"][:tip] @ s.q[tree.modal_index[j]]), kin[j]["theta"]]
-            if slides[j]:
-                values.append(s.q[tree.slide_index[j]])
-            force, moment = reactions[j]
-            values += [tree_body.joint.axis @ moment, *force[:d]]
-        energy = tree.energies(s.t, s.q, s.v, kin)
-        extra = accumulate(s, kin).tolist() if work.size else []
-        series.record(s.t, values + [energy[e] for e in energies] + [sum(energy.values())] + extra)
-
-    writers = []
-    if plan.xdmf:
-        writers = [BodyXDMF(body, out / f"{b.name}.xdmf") for body, b in zip(fe, plan.bodies)]
-
-    def write(s: State):
-        kin = tree.kinematics(s.t, s.q, s.v)
-        for j, writer in enumerate(writers):
-            writer.write(s.t, s.q[tree.modal_index[j]], kin[j]["A"], origin=kin[j]["R"])
-
-    try:
-        state, steps_done, error = _time_loop(plan, integrator, tree, state, record, write if writers else None,
-                                              timer, progress, comm)
-    finally:
-        for writer in writers:
-            writer.close()
-    summary = _summary(plan, comm, timer, t_start, state, steps_done, error, series, {
-        b.name: {"modes": red.n_modes, "correction_modes": red.n_corrections,
-                 "frequencies_hz": red.frequencies_hz.tolist(), "mass_kg": red.mass,
-                 "parent": "ground" if b.parent < 0 else names[b.parent],
-                 "joint": "prescribed" if b.motion is not None else "free", "axis": tree_body.joint.axis.tolist(),
-                 "dofs": body.V.dofmap.index_map.size_global * body.V.dofmap.index_map_bs}
-        for b, red, body, tree_body in zip(plan.bodies, reduced, fe, tree_bodies)
-    })
-    return _finish(out, plan, summary, series, comm, f"{plan.name}: tree of {len(names)} bodies, dt = {plan.dt:g} s")
-
-
 def frequencies(plan: RunPlan, comm: MPI.Comm = MPI.COMM_WORLD, spins=()) -> dict[str, dict]:
     """Clamped-interface natural frequencies [Hz] of each body, and for each spin Ω [rad/s]
     in ``spins`` the frequencies linearised about that steady spin (growth rates of
-    divergent modes apart): per body on its own joint for a single link (with the
-    centrifugal K_σ when it has geometric stiffening), and for a tree those of the whole
-    tree spinning about its first joint (entry ``"tree"``; multibody.tree.spinning_eigenvalues)."""
+    divergent modes apart): for a single link on its own joint (per body, with the
+    centrifugal K_σ when it has geometric stiffening: SwingingLink.spinning_eigenvalues), and
+    for a tree those of the whole tree spinning about its first joint (entry ``"tree"``;
+    multibody.tree.spinning_eigenvalues)."""
     timer = Timer()
-    result = {}
-    if plan.tree:
-        fe, _, tree_bodies = build_tree_bodies(plan, comm, timer)
-        for bplan, body in zip(plan.bodies, fe):
-            result[bplan.name] = {"frequencies_hz": (body.omegas / (2 * np.pi)).tolist()}
-        if len(spins):
-            result["tree"] = {"frequencies_hz": [], "system": True,
-                              "spin": [_spin_point(spin, spinning_eigenvalues(tree_bodies, float(spin)))
-                                       for spin in spins]}
-        return result
+    result, records = {}, []
     for bplan in plan.bodies:
         body = build_body(bplan, comm, timer)
-        entry = {"frequencies_hz": (body.omegas / (2 * np.pi)).tolist()}
-        if len(spins) and bplan.n_modes:  # a rigid body has no frequencies at any spin
-            states = ("omega_z2",) if bplan.geometric_stiffening else ()
-            system = SwingingLink(body.reduce(bplan.n_modes, states), bplan.motion, np.zeros(3))
-            entry["spin"] = [_spin_point(spin, system.spinning_eigenvalues(float(spin))) for spin in spins]
-        result[bplan.name] = entry
+        result[bplan.name] = {"frequencies_hz": (body.omegas / (2 * np.pi)).tolist()}
+        if len(spins):
+            if bplan.correction_states:
+                body.add_static_corrections([body.unit_load_form(s) for s in bplan.correction_states])
+            states = bplan.stiffening_states
+            if plan.fast_path:  # a single link spins about its own joint: its K_σ is the centrifugal state's
+                states = ("omega_z2",) if bplan.geometric_stiffening else ()
+            records.append(BodyRun(bplan, body, body.reduce(bplan.n_modes, states), None, None))
+    if not len(spins):
+        return result
+    bodies = tree_bodies(plan, records)
+    link = SwingingLink.of_tree(bodies, np.zeros(3)) if plan.fast_path else None
+    if link is not None:
+        if link.n:  # a rigid body has no frequencies at any spin
+            result[plan.bodies[0].name]["spin"] = [_spin_point(spin, link.spinning_eigenvalues(float(spin)))
+                                                   for spin in spins]
+        return result
+    result["tree"] = {"frequencies_hz": [], "system": True,
+                      "spin": [_spin_point(spin, spinning_eigenvalues(bodies, float(spin))) for spin in spins]}
     return result
 
 

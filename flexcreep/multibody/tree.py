@@ -46,6 +46,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from flexcreep.multibody.body import EigenstrainLoad
 from flexcreep.multibody.floating_frame import FrameMotion, JointLoads, ModalBodyTerms, skew
 from flexcreep.multibody.loads import AppliedLoad, LoadState
 from flexcreep.multibody.motion import PrescribedAngle
@@ -172,6 +173,7 @@ class TreeBody:
     attach_rotation: np.ndarray | None = None
     damping: np.ndarray | None = None  # (n, n) structural damping C_d of the modal rates (multibody.loads)
     loads: list[AppliedLoad] = field(default_factory=list)  # forces and moments at sites of the body
+    eigenstrain: EigenstrainLoad | None = None  # Φᵀ f_T(t) of its thermal and creep strains
 
 
 class Tree:
@@ -197,7 +199,7 @@ class Tree:
                                  f"must be (3, {n_p}), one column per mode of the parent")
             self.attach_maps.append((Phi, Psi))
         self.bodies = bodies
-        self.terms = [ModalBodyTerms(b.body) for b in bodies]
+        self.terms = [ModalBodyTerms(b.body, b.eigenstrain) for b in bodies]
         self.damping, self.loaded = {}, [j for j, b in enumerate(bodies) if b.loads]  # only where given
         for j, b in enumerate(bodies):
             n = b.body.n_modes
@@ -315,7 +317,13 @@ class Tree:
         kin = self.kinematics(t, q, u)
         R = np.zeros(self.n)
         M = np.zeros((self.n, self.n))
+        Cu = np.zeros((self.n, self.n))
         Kq = np.zeros((self.n, self.n))
+        # The Coriolis block 2∫Φᵀω̃Φ dm of ∂R/∂u: exact where every joint is prescribed (one
+        # Newton iteration for a single link). With free coordinates the iteration matrix lacks
+        # their larger couplings anyway, and the block alone was measured to cost iterations
+        # (branching_tree 3.9 -> 4.3 per step), so it is left out there.
+        gyroscopic = not self.joint_index and not self.slide_index
         frames, own_loads = [], []
         for j, (k, terms) in enumerate(zip(kin, self.terms)):
             idx = self._modal_slice[j]
@@ -325,7 +333,10 @@ class Tree:
             g_body = At @ self.gravity
             moments = terms.deformed_moments(eta)
             loads = terms.joint_loads(frame, g_body, eta, deta, ddeta, moments)
-            Q, _, _, stiff = terms.elastic_equation(frame, g_body, eta, deta, ddeta)
+            Q, _, gyro, stiff = terms.elastic_equation(frame, g_body, eta, deta, ddeta)
+            applied = terms.generalized_load(t)
+            if applied is not None:
+                Q = Q - applied
             if b_loads := self.bodies[j].loads:
                 loads, Q = self._minus_applied(b_loads, t, k["A"], eta, loads, Q)
             T = np.zeros((6 + terms.n, self.n))  # rows: a_O, α (body frame), η̈_j
@@ -334,6 +345,8 @@ class Tree:
             T[6:, idx] = np.eye(terms.n)
             R += T.T @ np.concatenate([loads.force, loads.moment, Q])
             M += T.T @ self.body_mass(j, moments) @ T
+            if gyroscopic:
+                Cu[idx, idx] += gyro
             Kq[idx, idx] += stiff
             frames.append((frame, g_body))
             own_loads.append(loads)
@@ -347,7 +360,6 @@ class Tree:
             slide = self.bodies[j].joint.slide
             R[i] -= slide.force(t, q[i], u[i])
             Kq[i, i] += slide.stiffness
-        Cu = np.zeros_like(M)
         for j, C in self.damping.items():
             idx = self._modal_slice[j]
             R[idx] += C @ u[idx]
@@ -496,7 +508,7 @@ class Tree:
             rotating = terms.kinetic_energy(frame, eta, deta, moments)
             mixed = v_body @ (cross(omega, moments[0]) + terms.body.C @ deta)
             kinetic += 0.5 * terms.body.mass * v_body @ v_body + mixed + rotating
-            strain += terms.strain_energy(eta)
+            strain += terms.strain_energy(eta, t)
             gravity += -self.gravity @ (terms.body.mass * k["R"] + A @ moments[0])
         for j, i in self.joint_index.items():  # hinge springs
             joint = self.bodies[j].joint
@@ -523,6 +535,67 @@ class Tree:
         return total
 
 
+    # -- what a run records and starts from ------------------------------------------------------
+    def frames(self, t, q, u) -> list[tuple[float, np.ndarray, np.ndarray]]:
+        """Per body: joint angle θ, rotation A (body -> inertial) and origin R (inertial)."""
+        return [(k["theta"], k["A"], k["R"]) for k in self.kinematics(t, q, u)]
+
+    def probe_state(self, t, q, u, udot):
+        """(per body its joint angle, per body the joint's force on it (body frame) and torque
+        about its axis, energies) at one instant: what the probes record."""
+        kin = self.kinematics(t, q, u)
+        reactions = self.joint_reactions(t, q, u, udot, kin)
+        loads = [(force, float(b.joint.axis @ moment)) for b, (force, moment) in zip(self.bodies, reactions)]
+        return [k["theta"] for k in kin], loads, self.energies(t, q, u, kin)
+
+    def held(self, t, q) -> Tree:
+        """This tree with every joint and slide locked where it is at (t, q): its only
+        coordinates are the modal ones (in the same order)."""
+        def locked(value, field):
+            return PrescribedAngle.from_scene(angle=repr(float(value)), field=field)
+
+        bodies = []
+        for j, b in enumerate(self.bodies):
+            joint = b.joint
+            theta = q[self.joint_index[j]] if joint.free else joint.prescribed.angle(t)
+            slide = joint.slide
+            if slide is not None:
+                slide = locked(q[self.slide_index[j]] if j in self.slide_index else slide.angle(t), "held slide")
+            bodies.append(replace(b, joint=replace(joint, prescribed=locked(theta, "held joint"), slide=slide)))
+        return Tree(bodies, self.gravity)
+
+    def initial_coordinates(self, kind: str, t: float, q: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """q(t0) for a scene's ``simulation.initial``, the joints at q: ``rest`` (undeformed),
+        ``static_gravity`` (every body in static equilibrium with gravity and its eigenstrain
+        loads, the whole tree held at its pose) or ``quasi_static`` (equilibrium with every
+        load at t for η̇ = η̈ = 0: gravity, eigenstrains and the inertia of the prescribed
+        motion and of the free joints' rates u, their accelerations taken as zero)."""
+        if kind == "rest":
+            return q
+        if kind not in ("static_gravity", "quasi_static"):
+            raise ValueError(f"simulation.initial = {kind!r}: need rest, static_gravity or quasi_static")
+        modal = np.concatenate([self.modal_index[j] for j in range(len(self.bodies))]).astype(int)
+        zero = np.zeros(self.n)
+        if kind == "static_gravity":
+            held, still = self.held(t, q), np.zeros(modal.size)
+
+            def residual(eta):
+                return held.residual(t, eta, still, still)[0]
+        else:
+            rates = u.copy()
+            rates[modal] = 0.0
+
+            def residual(eta):
+                x = q.copy()
+                x[modal] = eta
+                return self.residual(t, x, rates, zero)[0][modal]
+
+        out = q.copy()
+        out[modal] = newton_root(residual, q[modal], f"simulation.initial = {kind!r}: the tree's static "
+                                 "equilibrium at its initial pose")
+        return out
+
+
 def spinning_eigenvalues(bodies: list[TreeBody], spin: float) -> np.ndarray:
     """Eigenvalues s of a tree linearised about a steady spin Ω of its first joint (no
     gravity): the first joint is prescribed at θ̇ = Ω, the other free coordinates settle in
@@ -547,23 +620,33 @@ def spinning_eigenvalues(bodies: list[TreeBody], spin: float) -> np.ndarray:
     def residual(x, v, a):
         return tree.residual(0.0, x, v, a)[0]
 
-    def jacobian(f, x, h):
-        J = np.empty((n, n))
-        for i in range(n):
-            e = np.zeros(n)
-            e[i] = h * max(1.0, abs(x[i]))
-            J[:, i] = (f(x + e) - f(x - e)) / (2.0 * e[i])
-        return J
-
-    for _ in range(50):
-        dq = np.linalg.solve(jacobian(lambda x: residual(x, zero, zero), q, 1e-6), residual(q, zero, zero))
-        q = q - dq
-        if np.max(np.abs(dq)) <= 1e-13 * max(1.0, np.max(np.abs(q))):
-            break
-    else:
-        raise RuntimeError(f"spin {spin} rad/s: no steady relative equilibrium found (Newton on the free "
-                           "coordinates did not converge); the spin may exceed what the tree can carry")
-    K = jacobian(lambda x: residual(x, zero, zero), q, 1e-6)
-    C = jacobian(lambda v: residual(q, v, zero), zero, 1e-6)
-    M = jacobian(lambda a: residual(q, zero, a), zero, 1e-3)  # linear in the accelerations
+    q = newton_root(lambda x: residual(x, zero, zero), q, f"spin {spin} rad/s: the steady relative equilibrium "
+                    "(the spin may exceed what the tree can carry)")
+    K = central_jacobian(lambda x: residual(x, zero, zero), q, 1e-6)
+    C = central_jacobian(lambda v: residual(q, v, zero), zero, 1e-6)
+    M = central_jacobian(lambda a: residual(q, zero, a), zero, 1e-3)  # linear in the accelerations
     return quadratic_eigenvalues(M, C, K)
+
+
+def central_jacobian(f, x: np.ndarray, h: float) -> np.ndarray:
+    """df/dx by central differences, steps h max(1, |x_i|)."""
+    J = np.empty((x.size, x.size))
+    for i in range(x.size):
+        e = np.zeros(x.size)
+        e[i] = h * max(1.0, abs(x[i]))
+        J[:, i] = (f(x + e) - f(x - e)) / (2.0 * e[i])
+    return J
+
+
+def newton_root(f, x: np.ndarray, what: str, max_iterations: int = 50) -> np.ndarray:
+    """x with f(x) = 0 by Newton on the central-difference Jacobian, until a correction no
+    longer changes x (1e-13 of max(1, |x|)); a RuntimeError naming ``what`` otherwise."""
+    x = np.array(x, dtype=float)
+    for _ in range(max_iterations):
+        dx = np.linalg.solve(central_jacobian(f, x, 1e-6), f(x))
+        if not np.all(np.isfinite(dx)):
+            break
+        x = x - dx
+        if np.max(np.abs(dx), initial=0.0) <= 1e-13 * max(1.0, np.max(np.abs(x), initial=0.0)):
+            return x
+    raise RuntimeError(f"{what}: Newton did not converge in {max_iterations} iterations")

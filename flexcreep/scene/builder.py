@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import sympy
 
-from flexcreep.coupling.run import BodyPlan, CreepPhasePlan, LoadPlan, RunPlan
+from flexcreep.coupling.run import BodyPlan, CreepPhasePlan, LoadPlan, RunPlan, held_pose
 from flexcreep.fem.body import BodyModel
 from flexcreep.fem.mesh import LinkGeometry, MeshSpec
 from flexcreep.materials.creep import law_from_fields
@@ -16,21 +16,24 @@ from flexcreep.multibody.tree import FreeSlide, Joint
 from flexcreep.scene.schema import is_tree, property_tables, temperature_field
 
 
-def build(scene: dict) -> RunPlan:
+def build(scene: dict, fast_path: bool = True) -> RunPlan:
+    """The run plan of a validated scene. A single driven link runs on the tree's fast path
+    (multibody.system.SwingingLink) unless ``fast_path`` is False; the unit states of its
+    geometric stiffness are those of the system that integrates it."""
     gravity = np.array(scene["gravity"])
     names = [b["name"] for b in scene["bodies"]]
     bodies = [_body(b, i, scene["parameters"], gravity, names) for i, b in enumerate(scene["bodies"])]
-    tree = is_tree(scene)
+    link = fast_path and not is_tree(scene)
     for i, plan in enumerate(bodies):  # the facet groups each mesh must tag: its loads', its children's
         sites = [(load.at, f"{load.name}.at") for load in plan.loads]
         sites += [(child.attach, f"{child.name}.attach") for child in bodies if child.parent == i]
         plan.facet_groups = {at: name for at, name in sites if isinstance(at, (str, int)) and at != "body"}
     for i, (plan, b) in enumerate(zip(bodies, scene["bodies"])):
         if plan.geometric_stiffening:
-            plan.stiffening_states = (tree_stiffening_states(bodies, i, gravity) if tree
-                                      else stiffening_states(b, plan.motion, gravity))
+            plan.stiffening_states = (stiffening_states(b, plan.motion, gravity) if link
+                                      else tree_stiffening_states(bodies, i, gravity))
     sim, out = scene["simulation"], scene["output"]
-    return RunPlan(
+    plan = RunPlan(
         name=scene["name"],
         bodies=bodies,
         gravity=gravity,
@@ -43,15 +46,20 @@ def build(scene: dict) -> RunPlan:
         xdmf=out["xdmf"],
         plots=out["plots"],
         active_terms=active_terms(bodies, gravity),
-        creep_phase=_creep_phase(scene["creep_phase"], bodies[0].motion),
-        tree=tree,
+        creep_phase=_creep_phase(scene["creep_phase"], bodies[0]),
+        fast_path=link,
     )
+    plan.body_terms = body_terms(plan)
+    return plan
 
 
-def _creep_phase(c: dict, motion: PrescribedAngle) -> CreepPhasePlan | None:
+def _creep_phase(c: dict, first: BodyPlan) -> CreepPhasePlan | None:
+    """The creep phase, held at the first joint's pose (default: its angle at t = 0)."""
     if c["duration"] == 0:
         return None
-    pose = motion.angle(0.0) if c["pose"] is None else c["pose"]
+    pose = c["pose"]
+    if pose is None:
+        pose = first.motion.angle(0.0) if first.motion is not None else first.initial_angle
     return CreepPhasePlan(c["duration"], pose, c["max_increment"], c["first_step"], c["max_steps"])
 
 
@@ -227,3 +235,63 @@ def active_terms(bodies: list[BodyPlan], gravity: np.ndarray) -> dict[str, str]:
     if np.any(gravity != 0):
         terms["gravity"] = f"g = {gravity.tolist()} m/s²"
     return terms
+
+
+def body_terms(plan: RunPlan) -> dict[str, dict[str, str]]:
+    """Per body, the terms of its equations this plan makes active, each with the reason, and
+    the material terms it could have that stay off where the reason is not obvious
+    (``explain``, summary.json ``body_terms``)."""
+    t = sympy.Symbol("t", real=True)
+    out = {}
+    moving = []  # does body j's frame move (its joint or any joint above it, or a slide)?
+    for j, b in enumerate(plan.bodies):
+        terms = {}
+        own = b.motion is None or sympy.diff(b.motion.angle_expr, t) != 0 or b.slide is not None
+        moving.append(own or (b.parent >= 0 and (moving[b.parent] or plan.bodies[b.parent].n_modes > 0)))
+        terms["elastic stiffness K"] = f"{b.n_modes} modal coordinates" if b.n_modes else "off: rigid (modes.count = 0)"
+        terms["joint"] = ("free: " + ("spring-damper" if b.free_joint.stiffness or b.free_joint.damping else "hinge")
+                          if b.motion is None else f"prescribed θ(t) = {b.motion.angle_expr}")
+        if b.parent >= 0:
+            terms["attachment (Eq. 66)"] = f"moves and turns with the tip of {plan.bodies[b.parent].name!r}"
+        if moving[j]:
+            terms["inertia of the frame motion (centrifugal, Coriolis, Euler)"] = (
+                "its joint moves" if own else "carried by a moving or flexible parent")
+        if np.any(plan.gravity != 0):
+            terms["gravity"] = f"g = {plan.gravity.tolist()} m/s²"
+        if b.model.tip_mass > 0:
+            terms["tip mass"] = f"{b.model.tip_mass} kg"
+        if b.temperature is not None:
+            terms["thermal load f_T (Eq. 12)"] = f"{b.temperature.kind} temperature" + (
+                ", with thermal shock (Eq. 15)" if b.thermal_shock else "") + (
+                "" if b.temperature.steady else ", varying in time")
+            terms["thermal correction vector"] = ("the static thermal response joins the basis" if b.thermal_correction
+                                                  else "off: modes.thermal_correction = false")
+        if b.model.modulus is not None:
+            terms["temperature-dependent stiffness E(T(X))"] = "material.E_table, at T(X, 0)"
+        if b.model.alpha_table is not None:
+            terms["temperature-dependent expansion ε_th = ∫α(T) dT"] = "material.alpha_table"
+        if b.creep_law is not None:
+            law = type(b.creep_law).__name__
+            pose = held_pose(plan, j)
+            if plan.creep_phase is not None:
+                terms["creep phase (nodal, held)"] = (f"{law} for {plan.creep_phase.duration:g} s at pose "
+                                                      f"{pose:g} rad under its weight")
+            if b.creep_during_dynamics:
+                start = "from the creep phase's end" if plan.creep_phase is not None else (
+                    "from its elastic state at the pose" if pose is not None else "from a virgin creep state")
+                terms["creep during the dynamics (Eqs. 1-8, 12)"] = f"{law}, k = {b.creep_k}, {start}"
+                terms["creep-shape correction vector"] = (
+                    "off: modes.creep_correction = false" if not b.creep_correction else
+                    "the creep of the next step at the held state joins the basis" if pose is not None else
+                    "off: it needs the held static state of the body, which a body hanging on or carrying "
+                    "another does not have in this version")
+        if b.stiffening_states:
+            terms["geometric stiffening K_σ"] = f"unit states {', '.join(b.stiffening_states)}"
+        if b.correction_states:
+            terms["static correction modes"] = f"unit loads {', '.join(b.correction_states)}"
+        if plan.initial != "rest" and b.n_modes:
+            terms["initial deflection"] = (f"{plan.initial}: " + ("static equilibrium of the whole tree held at its "
+                                           "initial pose" if plan.initial == "static_gravity" else
+                                           "equilibrium with every load at t = 0"))
+        out[b.name] = terms
+    return out
