@@ -31,7 +31,7 @@ def plan_of(body, name, motion=None, creep_law=None, **extra) -> BodyPlan:
 
 
 def child_of(parent_reduced, child_reduced, length, joint) -> TreeBody:
-    """A child at its parent's tip-face centre, as run.build_tree_bodies attaches it."""
+    """A child at its parent's tip-face centre, as run.tree_bodies attaches it."""
     return TreeBody(child_reduced, joint, parent=0, attach=np.array([length, 0.0, 0.0]),
                     attach_displacement=parent_reduced.probes["tip"],
                     attach_rotation=parent_reduced.probes["tip_rotation"])

@@ -20,7 +20,7 @@ from references.beams import euler_bernoulli_cantilever_roots
 from scipy.integrate import solve_ivp
 from scipy.signal import find_peaks
 
-from flexcreep.coupling.run import Timer, build_tree_bodies, run
+from flexcreep.coupling.run import Timer, prepare_bodies, run, tree_bodies
 from flexcreep.fem.body import FlexibleBody
 from flexcreep.fem.mesh import LinkMesh
 from flexcreep.io.probes import read_csv
@@ -241,7 +241,7 @@ def test_child_hinged_at_mid_length_swings_like_the_rigid_pendulum():
 
 
 @pytest.mark.parametrize("kind,moment", [("rectangle", [0.0, 0.0, 50.0]), ("box", [20.0, 0.0, 30.0])])
-def test_load_corrections_make_a_tip_moment_exact(kind, moment):
+def test_load_corrections_make_a_tip_moment_exact(kind, moment, tmp_path):
     """A tip moment (a uniform couple density on the tip face) on a locked link with 4 modes and
     `modes.corrections = ["loads"]`, built from a scene: the Tree's static tip deflection and
     tip rotation equal the full-FE solution under ∫ (m/A)·½ curl v dA to 1e-6 of their peak
@@ -255,8 +255,10 @@ def test_load_corrections_make_a_tip_moment_exact(kind, moment):
                     "modes": {"count": 4, "corrections": ["loads"]}, "joint": {"angle": "0"},
                     "loads": [{"at": "tip", "moment": moment}]}]})
     plan = build(scene)
-    (body,), (reduced,), tree_bodies = build_tree_bodies(plan, MPI.COMM_WORLD, Timer())
-    tree = Tree(tree_bodies, np.zeros(3))
+    timer = Timer()
+    (prepared,) = prepare_bodies(plan, MPI.COMM_WORLD, timer, tmp_path, progress=False)
+    body, reduced = prepared.fe, prepared.reduced
+    tree = Tree(tree_bodies(plan, [prepared], timer), np.zeros(3))
     zero = np.zeros(tree.n)
     R, _, _, K = tree.residual(0.0, zero, zero, zero)
     eta = np.linalg.solve(K, -R)

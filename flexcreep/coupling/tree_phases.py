@@ -8,7 +8,7 @@ body is then solved on its full nodal mesh by the single link's creep phase
 
 - its own weight, the gravity of the held pose in its frame, and
 - the load its children put on its tip face, from the tree's static equilibrium: the
-  resultant force F and moment M (about the tip-face centre X_P, where build_tree_bodies
+  resultant force F and moment M (about the tip-face centre X_P, where run.tree_bodies
   attaches children) of the weight of everything they carry, applied as the unit tip-load
   tractions of fem.body.unit_load_form — F as a uniform traction F/A over the tip face, M
   as the linear traction Σ_c M_c (e_c × r)/∫|e_c × r|² dA, r = X − X_P: beam theory's
@@ -67,7 +67,7 @@ def held_load(body, gravity: np.ndarray, tip_force: np.ndarray, tip_moment: np.n
 def tree_creep_phases(fe_bodies, plans, tree_bodies: list[TreeBody], gravity, phase,
                       eigens: dict[int, Eigenstrains] | None = None, progress: bool = True
                       ) -> tuple[HeldPose, dict[int, CreepResult]]:
-    """Hold the tree of ``tree_bodies`` (as build_tree_bodies makes them) at its initial pose
+    """Hold the tree of ``tree_bodies`` (as run.tree_bodies makes them) at its initial pose
     under ``gravity`` (inertial [m/s²]) and run the creep phase ``phase`` (its duration and
     step control; its ``pose`` is not used) of every body whose plan has a creep law, on its
     FlexibleBody of ``fe_bodies``. ``plans``: the BodyPlans (creep law, k, temperature, and
