@@ -178,10 +178,11 @@ def test_bodies_must_be_an_array_of_tables(bodies):
 
 
 def test_tree_topology_rules():
-    """Cross-field rules of trees: unique names, parents named before their children, and
-    a creep phase of a body that hangs on another or carries one rejected (it needs the tree's
-    static loads), naming the field and the way that works (creep during the dynamics);
-    a proper two-body chain validates, with a temperature, a static start and dynamic creep."""
+    """Cross-field rules of trees: unique names, parents named before their children, and a
+    creeping body whose child attaches off its tip rejected (its held load is its children's
+    load on its tip face), naming both fields; a proper two-body chain validates, with a
+    temperature, a static start, a creep phase of a body that hangs on another, and dynamic
+    creep."""
     raw = default_raw()
     child = copy.deepcopy(raw["bodies"][0])
     raw["bodies"].append(child)
@@ -196,11 +197,15 @@ def test_tree_topology_rules():
     schema.validate(raw)
     child["creep"] = {"law": "norton", "A": 1e-30, "n": 3.0}
     raw["creep_phase"] = {"duration": 1000.0}
+    schema.validate(raw)
+    raw["bodies"][0]["creep"] = {"law": "norton", "A": 1e-30, "n": 3.0}
+    child["attach"] = [0.5, 0.0, 0.0]
     message = rejected(raw)
-    assert "bodies[1].creep.law with creep_phase.duration = 1000.0: it hangs on 'link'" in message
-    assert "during_dynamics = true" in message
+    assert "bodies[0].creep.law = 'norton' with bodies[1].attach = [0.5, 0.0, 0.0]" in message
+    child["attach"] = "tip"
     raw["creep_phase"] = {"duration": 0.0}
     child["creep"]["during_dynamics"] = True
+    raw["bodies"][0]["creep"]["during_dynamics"] = True
     schema.validate(raw)
 
 

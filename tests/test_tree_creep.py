@@ -1,25 +1,31 @@
-"""The quasi-static creep phase of a tree (coupling.tree_phases): creeping bodies under the
-loads of the tree held at its initial pose."""
+"""The quasi-static creep phase of a tree: creeping bodies under the loads of the tree held at
+its initial pose (run.held_tree, coupling.tree_phases.held_load)."""
 
 from __future__ import annotations
 
 import math
+import tomllib
+from pathlib import Path
 
 import numpy as np
 import pytest
 from bodies import make_body
 from dolfinx import fem
+from mpi4py import MPI
 from references.beam_creep import cantilever_tip_creep
 
 from flexcreep.coupling.phases import creep_phase, held_gravity_load
-from flexcreep.coupling.run import BodyPlan, CreepPhasePlan
-from flexcreep.coupling.tree_phases import creep_eigenstrains, held_load, tree_creep_phases
+from flexcreep.coupling.run import BodyPlan, CreepPhasePlan, RunPlan, Timer, held_tree, prepare_bodies
+from flexcreep.coupling.tree_phases import creep_eigenstrains, held_load
 from flexcreep.fem import _compat
 from flexcreep.materials.creep import Norton
 from flexcreep.materials.elastic import IsotropicElastic
 from flexcreep.multibody.motion import PrescribedAngle
-from flexcreep.multibody.tree import Joint, TreeBody
+from flexcreep.scene import schema
+from flexcreep.scene.builder import build
+from flexcreep.scene.schema import SceneError
 
+ROOT = Path(__file__).resolve().parents[1]
 STEEL = IsotropicElastic(E=2.0e11, nu=0.29, density=7850.0)
 G = 9.81
 N_EXP = 3.0
@@ -30,35 +36,34 @@ def plan_of(body, name, motion=None, creep_law=None, **extra) -> BodyPlan:
     return BodyPlan(name, body.model.geometry, None, body.model, n_modes, motion, creep_law=creep_law, **extra)
 
 
-def child_of(parent_reduced, child_reduced, length, joint) -> TreeBody:
-    """A child at its parent's tip-face centre, as run.tree_bodies attaches it."""
-    return TreeBody(child_reduced, joint, parent=0, attach=np.array([length, 0.0, 0.0]),
-                    attach_displacement=parent_reduced.probes["tip"],
-                    attach_rotation=parent_reduced.probes["tip_rotation"])
-
-
-def test_tree_body_creeps_under_its_childs_weight_as_the_fibre_beam():
+def test_tree_body_creeps_under_its_childs_weight_as_the_fibre_beam(tmp_path):
     """A horizontal slender steel link (L/h = 20, Norton n = 3) on a moving prescribed joint
     (held at θ(0) = 0), carrying on a free joint held at 0.6 rad a short rigid link with an
-    8 kg tip mass: the first link's tip sag over the creep phase matches the independent 1-D
-    fibre beam model (Norton creep, plane sections) of the same cantilever under the child's
-    weight P = m₂g at its tip, the moment P x̄₂ cos 0.6 of that weight about the tip (x̄₂:
-    the child's centre of mass, closed form for a uniform link plus a tip mass) and its own
-    weight ρ g b h per length, within 1 % of the final sag."""
+    8 kg tip mass, as a scene through the run's per-body pipeline (run.prepare_bodies): the
+    first link's tip sag over the creep phase matches the independent 1-D fibre beam model
+    (Norton creep, plane sections) of the same cantilever under the child's weight P = m₂g at
+    its tip, the moment P x̄₂ cos 0.6 of that weight about the tip (x̄₂: the child's centre of
+    mass, closed form for a uniform link plus a tip mass) and its own weight ρ g b h per
+    length, within 1 % of the final sag."""
     L, h, b, A = 1.0, 0.05, 0.01, 4e-31
     L2, h2, tip_mass, angle = 0.3, 0.05, 8.0, 0.6
-    arm = make_body(L, h, b, divisions=(60, 4), degree=2, material=STEEL)
-    hand = make_body(L2, h2, b, divisions=(4, 2), degree=1, material=STEEL, tip_mass=tip_mass)
-    arm_reduced, hand_reduced = arm.reduce(1), hand.reduce(0)
-    drive = PrescribedAngle.from_scene(angle="0.2*t")
-    plans = [plan_of(arm, "arm", drive, Norton(A, N_EXP)),
-             plan_of(hand, "hand", free_joint=Joint(), parent=0, initial_angle=angle)]
-    tree = [TreeBody(arm_reduced, Joint(prescribed=drive)), child_of(arm_reduced, hand_reduced, L, Joint())]
+    steel = {"E": STEEL.E, "nu": STEEL.nu, "density": STEEL.density}
     duration = 1.0e5
-    phase = CreepPhasePlan(duration, 0.0, max_increment=2e-5, first_step=duration * 1e-6, max_steps=5000)
-    pose, results = tree_creep_phases([arm, hand], plans, tree, np.array([0.0, -G]), phase, progress=False)
-    assert list(results) == [0]
-    result = results[0]
+    scene = schema.validate({
+        "name": "tree_creep", "gravity": [0.0, -G, 0.0], "output": {"xdmf": False, "plots": False},
+        "creep_phase": {"duration": duration, "max_increment": 2e-5, "first_step": duration * 1e-6,
+                        "max_steps": 5000},
+        "bodies": [
+            {"name": "arm", "geometry": {"kind": "rectangle", "length": L, "height": h, "thickness": b},
+             "mesh": {"divisions": [60, 4], "order": 2}, "material": steel, "modes": {"count": 1},
+             "joint": {"angle": "0.2*t"}, "creep": {"law": "norton", "A": A, "n": N_EXP}},
+            {"name": "hand", "parent": "arm", "tip_mass": tip_mass,
+             "geometry": {"kind": "rectangle", "length": L2, "height": h2, "thickness": b},
+             "mesh": {"divisions": [4, 2], "order": 1}, "material": steel, "modes": {"count": 0},
+             "joint": {"angle0": angle}}]})
+    arm, hand = prepare_bodies(build(scene), MPI.COMM_WORLD, Timer(), tmp_path, progress=False)
+    assert hand.creep is None
+    result = arm.creep
 
     m_rod = STEEL.density * L2 * h2 * b
     m2 = m_rod + tip_mass
@@ -70,31 +75,30 @@ def test_tree_body_creeps_under_its_childs_weight_as_the_fibre_beam():
     reference = cantilever_tip_creep(P, L, b, h, STEEL.E, A, N_EXP, t, w=w, M_tip=M_tip)
     error = np.abs(sag - reference).max() / reference[-1]
     print(f"tree creep sag: elastic {sag[0]:.4e} m, final {sag[-1]:.4e} m (1-D model {reference[-1]:.4e} m), "
-          f"max deviation {error:.2e} of the final sag, {result.steps} steps; held tip load "
-          f"{pose.tip_force[0].round(3).tolist()} N, {pose.tip_moment[0].round(4).tolist()} N m")
+          f"max deviation {error:.2e} of the final sag, {result.steps} steps")
     assert sag[-1] > 2 * sag[0]  # substantial creep
     assert error < 0.01
 
 
 @pytest.mark.mpi
 def test_one_body_tree_is_the_single_link_creep_phase():
-    """A tree of one creeping body on a prescribed joint (θ(0) = 0.3 rad, moving) gives the
-    creep phase of the single link held at 0.3 rad (coupling.phases with held_gravity_load):
-    every history column and the crept eigenstrain agree to 1e-10 of their peak. The tree
-    body is the rigid reduction of a body without modes yet (what a pipeline has before the
-    crept shape joins the basis)."""
+    """A tree of one creeping body on a prescribed joint (θ(0) = 0.3 rad, moving), held by the
+    tree's statics (run.held_tree, from the body's rigid moments, and tree_phases.held_load),
+    gives the creep phase of the single link held at 0.3 rad (coupling.phases with
+    held_gravity_load): every history column and the crept eigenstrain agree to 1e-10 of
+    their peak."""
     body = make_body(1.0, 0.1, 0.01, divisions=(16, 2), degree=2, material=STEEL)
-    reduced = body.reduce(0)
     drive = PrescribedAngle.from_scene(angle="0.3 + 2*t")
     plan = plan_of(body, "link", drive, Norton(5e-28, N_EXP))
     phase = CreepPhasePlan(2.0e4, 0.3, max_increment=1e-4, first_step=10.0)
     gravity = np.array([0.0, -G])
-    _, results = tree_creep_phases([body], [plan], [TreeBody(reduced, Joint(prescribed=drive))], gravity, phase,
-                                   progress=False)
+    run_plan = RunPlan("one", [plan], np.array([0.0, -G, 0.0]), 1.0, 0.1, 1.0, "rest")
+    held = held_tree(run_plan, [body])
     eigen = creep_eigenstrains(body, plan)
+    tree = creep_phase(body, eigen.bridge, eigen, plan, phase,
+                       held_load(body, held.gravity[0], held.tip_force[0], held.tip_moment[0]), progress=False)
     single = creep_phase(body, eigen.bridge, eigen, plan, phase, held_gravity_load(body, gravity, 0.3),
                          progress=False)
-    tree = results[0]
     assert tree.steps == single.steps and tree.rejected == single.rejected
     history = single.history
     assert history.column("p_max")[-1] > history.column("von_mises_max")[0] / STEEL.E  # creep > elastic strain
@@ -139,14 +143,9 @@ def test_a_planar_body_refuses_an_out_of_plane_load():
 
 
 def test_a_child_off_the_tip_face_centre_of_a_creeping_body_is_refused():
-    """A child attached at mid-length of a creeping body: a ValueError naming both bodies,
-    before any creep step."""
-    body = make_body(1.0, 0.1, 0.01, divisions=(4, 1), degree=1, material=STEEL)
-    rigid = body.reduce(0)
-    drive = PrescribedAngle.from_scene(angle="0")
-    plans = [plan_of(body, "arm", drive, Norton(1e-27, N_EXP)), plan_of(body, "hand", free_joint=Joint(), parent=0)]
-    tree = [TreeBody(rigid, Joint(prescribed=drive)),
-            TreeBody(rigid, Joint(), parent=0, attach=np.array([0.5, 0.0, 0.0]),
-                     attach_displacement=np.zeros((3, 0)), attach_rotation=np.zeros((3, 0)))]
-    with pytest.raises(ValueError, match=r"hand.*arm.*tip-face centre"):
-        tree_creep_phases([body, body], plans, tree, np.array([0.0, -G]), CreepPhasePlan(1.0, 0.0), progress=False)
+    """A child attached at mid-length of a creeping body: a SceneError at validation naming
+    the creeping body's law and the child's attach field."""
+    raw = tomllib.loads((ROOT / "demos" / "hot_two_link.toml").read_text())
+    raw["bodies"][1]["attach"] = [0.4, 0.0, 0.0]
+    with pytest.raises(SceneError, match=r"bodies\[0\]\.creep\.law = 'norton' with bodies\[1\]\.attach = \[0\.4"):
+        schema.validate(raw, ROOT / "demos")

@@ -25,8 +25,8 @@ from flexcreep.coupling.phases import (
     creep_increment_load,
     creep_phase,
     held_gravity_load,
-    new_creep_state,
 )
+from flexcreep.coupling.tree_phases import creep_eigenstrains, held_load
 from flexcreep.fem._compat import DOLFINX_VERSION
 from flexcreep.fem.body import BodyModel, FlexibleBody
 from flexcreep.fem.mesh import LinkGeometry, MeshSpec, link_mesh, msh_path
@@ -36,9 +36,10 @@ from flexcreep.io.pictures import peak_pictures
 from flexcreep.io.probes import ProbeSeries
 from flexcreep.io.xdmf import BodyXDMF
 from flexcreep.materials.creep import CreepLaw
-from flexcreep.materials.material import CreepState
 from flexcreep.materials.thermal import TemperatureField
 from flexcreep.multibody.body import EigenstrainLoad
+from flexcreep.multibody.held_pose import HeldPose, rigid_part
+from flexcreep.multibody.held_pose import held_pose as tree_held_pose
 from flexcreep.multibody.integrators import GeneralizedAlpha, State
 from flexcreep.multibody.loads import AppliedLoad, load_work, modal_damping, rayleigh_damping
 from flexcreep.multibody.motion import PrescribedAngle
@@ -175,7 +176,7 @@ class BodyRun:
     loads: list[AppliedLoad] = field(default_factory=list)  # its applied loads at their sites
 
 
-def held_pose(plan: RunPlan, j: int) -> float | None:
+def held_angle(plan: RunPlan, j: int) -> float | None:
     """The joint angle at which body j is held for its creep phase, if the held static load
     is its own weight alone (a body on ground without children; the first body's pose is the
     scene's creep_phase.pose), else None: its load comes from the whole tree's statics."""
@@ -188,25 +189,54 @@ def held_pose(plan: RunPlan, j: int) -> float | None:
 
 
 def held_static_load(plan: RunPlan, j: int, bodies: list[FlexibleBody]):
-    """The assembled static load on body j held for its creep phase (PETSc vector), or None
-    where this version has none: its weight at its held pose for a body on ground that
-    carries no other (held_pose). ``bodies``: every body of the plan, meshed with its modes
-    (what the statics of a whole tree at its pose needs)."""
-    pose = held_pose(plan, j)
-    if pose is None:
-        return None
-    return held_gravity_load(bodies[j], plan.gravity, pose, plan.bodies[j].joint_axis)
+    """The assembled static load on body j held for its creep phase (PETSc vector): its weight
+    at its held angle for a body on ground that carries no other (held_angle), else its weight
+    and its children's tip load from the statics of the whole tree held at its initial pose
+    (multibody.held_pose, coupling.tree_phases.held_load). ``bodies``: every body of the plan,
+    meshed (only their rigid moments and attachment points are read)."""
+    angle = held_angle(plan, j)
+    if angle is not None:
+        return held_gravity_load(bodies[j], plan.gravity, angle, plan.bodies[j].joint_axis)
+    held = held_tree(plan, bodies)
+    return held_load(bodies[j], held.gravity[j], held.tip_force[j], held.tip_moment[j])
+
+
+def held_tree(plan: RunPlan, bodies: list[FlexibleBody]) -> HeldPose:
+    """The plan's tree held at rest at its initial pose, undeformed (multibody.held_pose), from
+    the bodies' rigid moments: per body its frame, gravity in it and its children's tip load."""
+    records = []
+    for bplan, body in zip(plan.bodies, bodies):
+        rigid = rigid_part(bplan.name, *body.rigid_moments())
+        if bplan.parent < 0:
+            records.append(TreeBody(rigid, _joint(bplan)))
+            continue
+        parent = plan.bodies[bplan.parent]
+        point = (np.array([parent.geometry.length, 0.0, 0.0]) if bplan.attach == "tip"
+                 else bodies[bplan.parent].load_site(bplan.attach, f"{bplan.name}.attach").point)
+        records.append(TreeBody(rigid, _joint(bplan), parent=bplan.parent, attach=point,
+                                attach_displacement=np.zeros((3, 0)), attach_rotation=np.zeros((3, 0))))
+    return tree_held_pose(records, plan.gravity, [b.initial_angle for b in plan.bodies],
+                          [b.initial_slide for b in plan.bodies])
+
+
+def _joint(bplan: BodyPlan) -> Joint:
+    """The joint of a body: prescribed θ(t) or free (spring, damper, torque), about its axis,
+    with its slide."""
+    joint = (Joint(prescribed=bplan.motion, axis=bplan.joint_axis) if bplan.motion is not None
+             else replace(bplan.free_joint, axis=bplan.joint_axis))
+    if bplan.slide is not None:
+        joint.slide, joint.slide_axis = bplan.slide, bplan.slide_axis
+    return joint
 
 
 @dataclass
 class CreepStart:
     """Where a creeping body's creep begins: the end of its creep phase (or, without one, its
-    elastic state under its held load: a phase of length 0), or a virgin state where it has no
-    held load; ``thermal``: its eigenstrains on the eigenmode basis the phase used."""
+    elastic state under its held load: a phase of length 0); ``thermal``: its eigenstrains on
+    the eigenmode basis the phase used."""
 
     thermal: Eigenstrains
-    phase: CreepResult | None = None
-    fresh: CreepState | None = None
+    phase: CreepResult
 
 
 def creep_start(plan: RunPlan, j: int, bodies: list[FlexibleBody], comm: MPI.Comm, timer: Timer, out: Path,
@@ -216,16 +246,12 @@ def creep_start(plan: RunPlan, j: int, bodies: list[FlexibleBody], comm: MPI.Com
     bplan, body = plan.bodies[j], bodies[j]
     if bplan.creep_law is None or (plan.creep_phase is None and not bplan.creep_during_dynamics):
         return None
-    model = body.element_model
-    thermal = Eigenstrains(QuadratureBridge(body), bplan.model.material, model, bplan.temperature,
-                           bplan.thermal_shock, alpha_table=bplan.model.alpha_table)
+    thermal = creep_eigenstrains(body, bplan)
     history = out / ("creep.csv" if len(plan.bodies) == 1 else f"{bplan.name}.creep.csv")
     with timer.phase("creep phase"):
         try:
             external = held_static_load(plan, j, bodies)
-            if external is None:  # dynamic creep only (validation refuses a creep phase here)
-                return CreepStart(thermal, fresh=new_creep_state(bplan, thermal.bridge, model))
-            phase = plan.creep_phase or CreepPhasePlan(0.0, held_pose(plan, j))
+            phase = plan.creep_phase or CreepPhasePlan(0.0, held_angle(plan, j) or 0.0)  # a tree body: held at its pose
             result = creep_phase(body, thermal.bridge, thermal, bplan, phase, external, progress=progress)
         except CreepPhaseFailed as err:
             if comm.rank == 0:
@@ -266,8 +292,7 @@ def prepare_body(plan: RunPlan, j: int, body: FlexibleBody, start: CreepStart | 
                              frozen=None if creep is None else creep.eigenstrain, alpha_table=bplan.model.alpha_table)
     dynamic = None
     if start is not None and bplan.creep_during_dynamics:
-        dynamic = DynamicCreep(start.fresh if creep is None else creep.state, eigen,
-                               0.0 if creep is None else creep.t_final)
+        dynamic = DynamicCreep(creep.state, eigen, creep.t_final)
     load = None
     if eigen.active:
         load = EigenstrainLoad(eigen.load(0.0) if eigen.steady and dynamic is None else eigen.load)
@@ -293,10 +318,7 @@ def tree_bodies(plan: RunPlan, bodies: list[BodyRun], timer: Timer) -> list[Tree
     out = []
     for b in bodies:
         bplan = b.plan
-        joint = (Joint(prescribed=bplan.motion, axis=bplan.joint_axis) if bplan.motion is not None
-                 else replace(bplan.free_joint, axis=bplan.joint_axis))
-        if bplan.slide is not None:
-            joint.slide, joint.slide_axis = bplan.slide, bplan.slide_axis
+        joint = _joint(bplan)
         own = dict(eigenstrain=b.load, damping=b.damping, loads=b.loads)
         if bplan.parent < 0:
             out.append(TreeBody(b.reduced, joint, **own))

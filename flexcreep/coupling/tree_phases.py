@@ -1,5 +1,5 @@
-"""The quasi-static creep phase of a tree: every creeping body creeps under the loads of the
-held tree.
+"""The loads of a creeping body in a tree: every creeping body creeps under the loads of the
+held tree (run.held_static_load puts them together; coupling.phases.creep_phase creeps).
 
 The whole tree is held at its initial pose under gravity (multibody.held_pose: joints at
 θ(0) or their initial angle, slides likewise, bodies undeformed, at rest). Each creeping
@@ -28,11 +28,8 @@ import numpy as np
 from petsc4py import PETSc
 
 from flexcreep.coupling.eigenstrains import Eigenstrains
-from flexcreep.coupling.phases import CreepResult, creep_phase
 from flexcreep.fem.quadrature import QuadratureBridge
-from flexcreep.multibody.held_pose import HeldPose, held_pose
 from flexcreep.multibody.stiffening import tip_load_states
-from flexcreep.multibody.tree import TreeBody
 
 
 def creep_eigenstrains(body, plan) -> Eigenstrains:
@@ -62,32 +59,3 @@ def held_load(body, gravity: np.ndarray, tip_force: np.ndarray, tip_moment: np.n
         if components[name] != 0.0:
             load.axpy(float(components[name]), body.vector(body.unit_load_form(name)))
     return load
-
-
-def tree_creep_phases(fe_bodies, plans, tree_bodies: list[TreeBody], gravity, phase,
-                      eigens: dict[int, Eigenstrains] | None = None, progress: bool = True
-                      ) -> tuple[HeldPose, dict[int, CreepResult]]:
-    """Hold the tree of ``tree_bodies`` (as run.tree_bodies makes them) at its initial pose
-    under ``gravity`` (inertial [m/s²]) and run the creep phase ``phase`` (its duration and
-    step control; its ``pose`` is not used) of every body whose plan has a creep law, on its
-    FlexibleBody of ``fe_bodies``. ``plans``: the BodyPlans (creep law, k, temperature, and
-    the initial angle and slide of free joints); ``eigens``: the thermal eigenstrains per
-    creeping body (default: creep_eigenstrains). Collective; raises CreepPhaseFailed
-    (history attached) as creep_phase does. Returns the held pose and the CreepResult of
-    each creeping body by index."""
-    pose = held_pose(tree_bodies, gravity, [p.initial_angle for p in plans], [p.initial_slide for p in plans])
-    creeping = [j for j, plan in enumerate(plans) if plan.creep_law is not None]
-    for j in creeping:  # the tip loads act at the tip-face centre: children must attach there
-        centre = np.array([plans[j].geometry.length, 0.0, 0.0])
-        for c, child in enumerate(tree_bodies):
-            if child.parent == j and not np.allclose(child.attach, centre, rtol=0.0, atol=1e-12 * centre[0]):
-                raise ValueError(f"bodies[{c}] ({plans[c].name}) attaches at {child.attach.tolist()} of its creeping "
-                                 f"parent {plans[j].name}, not at its tip-face centre {centre.tolist()}: not "
-                                 "available in the creep phase")
-    # every load first: a refused one stops the run before any body has crept
-    external = {j: held_load(fe_bodies[j], pose.gravity[j], pose.tip_force[j], pose.tip_moment[j]) for j in creeping}
-    results = {}
-    for j in creeping:
-        eigen = eigens[j] if eigens is not None else creep_eigenstrains(fe_bodies[j], plans[j])
-        results[j] = creep_phase(fe_bodies[j], eigen.bridge, eigen, plans[j], phase, external[j], progress=progress)
-    return pose, results

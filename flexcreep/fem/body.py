@@ -381,6 +381,18 @@ class FlexibleBody:
 
         return self.modal_matrix(form)
 
+    def rigid_moments(self) -> tuple[float, np.ndarray, np.ndarray]:
+        """Mass m [kg], first moment S = ∫ρX [kg m] and second moments J = ∫ρX⊗X [kg m²] of the
+        undeformed body (tip mass included): what its rigid motion needs (also before reduction)."""
+        X, d = self.X, self.dim
+        mass = self._scalar(self.dm(fem.Constant(self.mesh, 1.0)))
+        S, J = np.zeros(3), np.zeros((3, 3))
+        for a in range(d):
+            S[a] = self._scalar(self.dm(X[a]))
+            for b in range(d):
+                J[a, b] = self._scalar(self.dm(X[a] * X[b]))
+        return mass, S, J
+
     def reduce(self, n: int, stiffening_states: tuple[str, ...] = ()) -> ReducedBody:
         """Modes plus inertia invariants, reduced stiffness, probe maps and the K_σ of the
         requested unit load states (see ReducedBody)."""
@@ -393,17 +405,13 @@ class FlexibleBody:
         u = ufl.TrialFunction(self.V)
         vecs = [_compat.petsc_vec(phi) for phi in self._modes]
 
-        mass = self._scalar(self.dm(fem.Constant(self.mesh, 1.0)))
-        S = np.zeros(3)
-        J = np.zeros((3, 3))
+        mass, S, J = self.rigid_moments()
         C = np.zeros((3, n))
         D = np.zeros((3, 3, n))
         E = np.zeros((3, 3, n, n))
         for a in range(d):
-            S[a] = self._scalar(self.dm(X[a]))
             C[a] = self.project(self.vector(self.dm(v[a])))
             for b in range(d):
-                J[a, b] = self._scalar(self.dm(X[a] * X[b]))
                 D[a, b] = self.project(self.vector(self.dm(X[a] * v[b])))
                 Mab = _compat.assemble_matrix(self.dm(u[b] * v[a]), [], diagonal=0.0)
                 work = Mab.createVecLeft()

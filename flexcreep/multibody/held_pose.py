@@ -63,9 +63,9 @@ class HeldPose:
     joint_moment: np.ndarray  # (n, 3) that reaction's moment about the joint [N m]
 
 
-def rigid_part(body: ReducedBody) -> ReducedBody:
-    """The undeformed body: its mass, first and second moments, no modal coordinates."""
-    return ReducedBody(name=body.name, mass=body.mass, S=body.S, J=body.J, C=np.zeros((3, 0)),
+def rigid_part(name: str, mass: float, S: np.ndarray, J: np.ndarray) -> ReducedBody:
+    """The undeformed body of mass m, first and second moments S, J: no modal coordinates."""
+    return ReducedBody(name=name, mass=mass, S=S, J=J, C=np.zeros((3, 0)),
                        D=np.zeros((3, 3, 0)), E=np.zeros((3, 3, 0, 0)), K=np.zeros((0, 0)), omegas=np.zeros(0))
 
 
@@ -96,7 +96,8 @@ def held_pose(bodies: list[TreeBody], gravity, initial_angles: Sequence[float] |
         slide = None
         if joint.slide is not None:
             slide = _Held(slides[j] if isinstance(joint.slide, FreeSlide) else joint.slide.angle(t0))
-        held.append(replace(b, body=rigid_part(b.body), joint=replace(joint, prescribed=_Held(theta), slide=slide),
+        rigid = rigid_part(b.body.name, b.body.mass, b.body.S, b.body.J)
+        held.append(replace(b, body=rigid, joint=replace(joint, prescribed=_Held(theta), slide=slide),
                             attach_displacement=no_modes, attach_rotation=no_modes))
     tree = Tree(held, gravity)  # no coordinates left: rigid, held at rest
     kin = tree.kinematics(t0, np.zeros(0), np.zeros(0))

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import sympy
 
-from flexcreep.coupling.run import BodyPlan, CreepPhasePlan, LoadPlan, RunPlan, held_pose
+from flexcreep.coupling.run import BodyPlan, CreepPhasePlan, LoadPlan, RunPlan, held_angle
 from flexcreep.fem.body import BodyModel
 from flexcreep.fem.mesh import LinkGeometry, MeshSpec
 from flexcreep.materials.creep import law_from_fields
@@ -272,19 +272,18 @@ def body_terms(plan: RunPlan) -> dict[str, dict[str, str]]:
             terms["temperature-dependent expansion ε_th = ∫α(T) dT"] = "material.alpha_table"
         if b.creep_law is not None:
             law = type(b.creep_law).__name__
-            pose = held_pose(plan, j)
+            angle = held_angle(plan, j)
+            held = (f"at pose {angle:g} rad under its weight" if angle is not None else
+                    "in the tree held at its initial pose, under its weight and its children's")
             if plan.creep_phase is not None:
-                terms["creep phase (nodal, held)"] = (f"{law} for {plan.creep_phase.duration:g} s at pose "
-                                                      f"{pose:g} rad under its weight")
+                terms["creep phase (nodal, held)"] = f"{law} for {plan.creep_phase.duration:g} s {held}"
             if b.creep_during_dynamics:
-                start = "from the creep phase's end" if plan.creep_phase is not None else (
-                    "from its elastic state at the pose" if pose is not None else "from a virgin creep state")
+                start = ("from the creep phase's end" if plan.creep_phase is not None else
+                         f"from its elastic state held {held}")
                 terms["creep during the dynamics (Eqs. 1-8, 12)"] = f"{law}, k = {b.creep_k}, {start}"
                 terms["creep-shape correction vector"] = (
                     "off: modes.creep_correction = false" if not b.creep_correction else
-                    "the creep of the next step at the held state joins the basis" if pose is not None else
-                    "off: it needs the held static state of the body, which a body hanging on or carrying "
-                    "another does not have in this version")
+                    "the creep of the next step at the held state joins the basis")
         if b.stiffening_states:
             terms["geometric stiffening K_σ"] = f"unit states {', '.join(b.stiffening_states)}"
         if b.correction_states:

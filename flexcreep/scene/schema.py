@@ -324,10 +324,11 @@ FIELDS: tuple[Field, ...] = (
     Field("creep_phase.duration", "float", "Length of a quasi-static creep phase before the dynamic "
           "phase (0: none): each creeping body is held at its pose under gravity and temperature while it "
           "creeps (full nodal finite elements); its creep strain then loads the dynamic phase. In a tree "
-          "only a body on ground that carries no other body has one in this version.", 0.0,
+          "every creeping body creeps under the loads of the tree held at its initial pose.", 0.0,
           check=non_negative, unit="s", bad=(-1.0,), allowed="≥ 0"),
-    Field("creep_phase.pose", "float", "Angle of the first body's joint held during the creep phase "
-          "(default: θ(0); other bodies are held at their initial angles).",
+    Field("creep_phase.pose", "float", "Single link: the angle of its joint held during the creep phase "
+          "(default: θ(0)). A tree is held at its joints' initial angles, every creeping body under its own "
+          "weight and its children's.",
           None, unit="rad", check=lambda v: None if math.isfinite(v) else "a finite value",
           bad=(math.nan,), allowed="finite"),
     Field("creep_phase.max_increment", "float", "Adaptive step control: the largest equivalent "
@@ -720,14 +721,12 @@ def _validate_topology(scene: dict) -> None:
             raise SceneError(f"bodies[{i}].geometry.kind = 'rectangle' (a 2-D body) cannot move in space, but "
                              f"{why}: use kind = 'box' for bodies in a spatial tree")
     for i, body in enumerate(scene["bodies"]):
-        carried = [b["name"] for b in scene["bodies"] if b["parent"] == body["name"]]
-        if body["creep"]["law"] != "none" and scene["creep_phase"]["duration"] > 0 and (
-                body["parent"] != "ground" or carried):
-            where = f"it hangs on {body['parent']!r}" if body["parent"] != "ground" else f"it carries {carried}"
-            raise SceneError(f"bodies[{i}].creep.law with creep_phase.duration = {scene['creep_phase']['duration']}: "
-                             f"{where}, so its creep phase needs the loads of the whole tree's static "
-                             "equilibrium, which this version does not compute yet; creep during the dynamics "
-                             f"(bodies[{i}].creep.during_dynamics = true, no creep phase) is available")
+        off_tip = [f"bodies[{c}].attach = {b['attach']!r}" for c, b in enumerate(scene["bodies"])
+                   if b["parent"] == body["name"] and b["attach"] != "tip"]
+        if body["creep"]["law"] != "none" and off_tip:
+            raise SceneError(f"bodies[{i}].creep.law = {body['creep']['law']!r} with {', '.join(off_tip)}: a creeping "
+                             "body carries its children's load on its tip face (the held tree's statics), so its "
+                             "children must attach at 'tip'")
 
 
 def _validate_rigid(scene: dict) -> None:
