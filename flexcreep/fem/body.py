@@ -70,9 +70,12 @@ class FlexibleBody:
             self.modulus = fem.Function(_compat.scalar_space(self.mesh, model.degree))
             self.modulus.interpolate(lambda x: model.modulus(x[: self.dim].T))
         self._modes: list[fem.Function] = []
+        self._operators: dict[str, PETSc.Mat] = {}  # assembled K and M, kept until reduce() ends
+        self._stiffness_solver = None  # one LU factorisation of K for the modes and every static response
         self.n_eigen = 0  # no modes yet: a rigid body (reduce(0) gives its exact inertia)
         self.omegas = np.zeros(0)
-        self._energy = np.zeros((0, 0))
+        self._energy = np.zeros((0, 0))  # modal stiffness and (diagonal) mass of the basis
+        self._modal_mass = np.zeros((0, 0))
 
     # -- measures and forms ------------------------------------------------------------
     def _scalar(self, form) -> float:
@@ -178,27 +181,49 @@ class FlexibleBody:
 
     def static_responses(self, loads) -> list[fem.Function]:
         """K u = f (clamped joint) for several loads, UFL linear forms or assembled vectors,
-        with one LU factorisation."""
-        K = _compat.assemble_matrix(self.stiffness_form(), self.bcs, diagonal=1.0)
-        ksp = _compat.lu_solver(self.comm, f"flexcreep_{self.name}_static_")
-        ksp.setOperators(K)
+        with the body's one LU factorisation of K (that of the modes)."""
+        ksp = self.stiffness_solver()
         responses = []
-        try:
-            for load in loads:
-                rhs = load.copy() if isinstance(load, PETSc.Vec) else self.vector(load)
-                fem.petsc.set_bc(rhs, self.bcs)
-                u = fem.Function(self.V)
-                ksp.solve(rhs, _compat.petsc_vec(u))
-                reason = ksp.getConvergedReason()
-                rhs.destroy()
-                if reason <= 0:
-                    raise RuntimeError(f"body {self.name!r}: static solve failed (KSP reason {reason})")
-                u.x.scatter_forward()
-                responses.append(u)
-        finally:
-            ksp.destroy()
-            K.destroy()
+        for load in loads:
+            rhs = load.copy() if isinstance(load, PETSc.Vec) else self.vector(load)
+            fem.petsc.set_bc(rhs, self.bcs)
+            u = fem.Function(self.V)
+            ksp.solve(rhs, _compat.petsc_vec(u))
+            reason = ksp.getConvergedReason()
+            rhs.destroy()
+            if reason <= 0:
+                raise RuntimeError(f"body {self.name!r}: static solve failed (KSP reason {reason})")
+            u.x.scatter_forward()
+            responses.append(u)
         return responses
+
+    def operator(self, name: str) -> PETSc.Mat:
+        """The assembled stiffness ("K", 1 on the clamped diagonal) or mass ("M", 0 there),
+        assembled once and kept until reduce() ends."""
+        if name not in self._operators:
+            form, diagonal = {"K": (self.stiffness_form, 1.0), "M": (self.mass_form, 0.0)}[name]
+            self._operators[name] = _compat.assemble_matrix(form(), self.bcs, diagonal=diagonal)
+        return self._operators[name]
+
+    def stiffness_solver(self) -> PETSc.KSP:
+        """The LU factorisation of K (MUMPS), made once: the shift-invert of the modes and
+        every static response use it; freed with the operators when reduce() ends."""
+        if self._stiffness_solver is None:
+            ksp = _compat.lu_solver(self.comm, f"flexcreep_{self.name}_static_")
+            ksp.setOperators(self.operator("K"))
+            ksp.setUp()
+            self._stiffness_solver = ksp
+        return self._stiffness_solver
+
+    def release_operators(self) -> None:
+        """Free K, M and the factorisation (the memory of a 3-D body's set-up); they are
+        made again if a later call needs them."""
+        if self._stiffness_solver is not None:
+            self._stiffness_solver.destroy()
+            self._stiffness_solver = None
+        for A in self._operators.values():
+            A.destroy()
+        self._operators = {}
 
     def unit_load_form(self, state: str):
         """Linear form of a unit load state (multibody.stiffening names).
@@ -249,23 +274,17 @@ class FlexibleBody:
             self._modes, self.n_eigen = [], 0
             self._finish_basis()
             return self.omegas
-        K = _compat.assemble_matrix(self.stiffness_form(), self.bcs, diagonal=1.0)
-        M = _compat.assemble_matrix(self.mass_form(), self.bcs, diagonal=0.0)
         eps = SLEPc.EPS().create(self.comm)
         eps.setOptionsPrefix(f"flexcreep_{self.name}_modes_")
-        eps.setOperators(K, M)
+        eps.setOperators(self.operator("K"), self.operator("M"))
         eps.setProblemType(SLEPc.EPS.ProblemType.GHEP)
         eps.setDimensions(nev=n)
         eps.setTarget(0.0)
         eps.setWhichEigenpairs(SLEPc.EPS.Which.TARGET_REAL)
         eps.setTolerances(tol=1e-12, max_it=500)
         st = eps.getST()
-        st.setType(SLEPc.ST.Type.SINVERT)
-        ksp = st.getKSP()
-        ksp.setType("preonly")
-        pc = ksp.getPC()
-        pc.setType("lu")
-        pc.setFactorSolverType("mumps")
+        st.setType(SLEPc.ST.Type.SINVERT)  # about 0: the operator K⁻¹ M, through the body's LU of K
+        st.setKSP(self.stiffness_solver())
         eps.setFromOptions()
         eps.solve()
         nconv = eps.getConverged()
@@ -279,15 +298,17 @@ class FlexibleBody:
             mode = fem.Function(self.V)
             lam = eps.getEigenpair(i, _compat.petsc_vec(mode)).real
             pairs.append((lam, mode))
+        st.setKSP(PETSc.KSP().create(self.comm))  # destroying the EPS resets its KSP: keep the LU of K
         eps.destroy()
         pairs.sort(key=lambda p: p[0])
         pairs = pairs[:n]
         if pairs[0][0] <= 0:
             raise RuntimeError(f"body {self.name!r}: non-positive eigenvalue {pairs[0][0]:.3e}")
         self._modes = []
+        tip_maps = [self.vector(self.tip_average_form(a)) for a in range(self.dim)]
         for _, mode in pairs:
             mode.x.scatter_forward()
-            self._modes.append(self._fix_sign(mode))
+            self._modes.append(self._fix_sign(mode, tip_maps))
         self.n_eigen = n
         self._finish_basis()
         return self.omegas[:n]
@@ -299,8 +320,9 @@ class FlexibleBody:
         modes misses the deformation of loads such as eigenstrains (e.g. the lateral
         thermal expansion of a link); one correction vector per load makes the quasi-static
         response to it exact. Returns how many were added (a load already spanned adds none)."""
-        M = _compat.assemble_matrix(self.mass_form(), self.bcs, diagonal=0.0)
+        M = self.operator("M")
         work = M.createVecLeft()
+        kept = len(self._modes)
         added = 0
         for u in self.static_responses(load_forms):
             vec = _compat.petsc_vec(u)
@@ -318,19 +340,22 @@ class FlexibleBody:
             u.x.scatter_forward()
             self._modes.append(u)
             added += 1
-        self._finish_basis()
+        self._finish_basis(kept)
         return added
 
-    def _finish_basis(self) -> None:
-        """Reduced stiffness and Rayleigh quotients of the current basis. Frequencies are
+    def _finish_basis(self, kept: int = 0) -> None:
+        """Reduced stiffness and Rayleigh quotients of the current basis, whose first ``kept``
+        vectors are those of the last call (their entries are kept). Frequencies are
         quotients of the assembled energies: quadratic in the eigenvector error and free of
         the cancellation in K x (which costs eps·cond(K))."""
-        self._energy = self.modal_matrix(self.stiffness_form)
-        mass = self.modal_matrix(self.mass_form)
-        self.omegas = np.sqrt(np.diag(self._energy) / np.diag(mass))
+        self._energy = self.modal_matrix(self.stiffness_form, self._energy[:kept, :kept])
+        self._modal_mass = self.modal_matrix(self.mass_form, self._modal_mass[:kept, :kept], diagonal=True)
+        self.omegas = np.sqrt(np.diag(self._energy) / np.diag(self._modal_mass))
 
-    def modal_matrix(self, bilinear) -> np.ndarray:
-        """[a(φ_k, φ_l)] over the modes, each entry assembled as a scalar form (symmetric a).
+    def modal_matrix(self, bilinear, known: np.ndarray | None = None, diagonal: bool = False) -> np.ndarray:
+        """[a(φ_k, φ_l)] over the modes, each entry assembled as a scalar form (symmetric a);
+        ``known``: the matrix of the leading modes, taken as it is; ``diagonal``: the diagonal
+        entries only (zeros elsewhere).
 
         Integrating the energy density pointwise keeps full relative accuracy even where
         the matrix K is ill-conditioned (slender links), unlike Φᵀ(K Φ)."""
@@ -338,17 +363,20 @@ class FlexibleBody:
         u, v = ufl.TrialFunction(self.V), ufl.TestFunction(self.V)
         form = fem.form(ufl.replace(bilinear(), {u: f, v: g}))
         n = len(self._modes)
+        m = 0 if known is None else len(known)
         A = np.zeros((n, n))
+        A[:m, :m] = known
         for k in range(n):
             f.x.array[:] = self._modes[k].x.array
-            for l in range(k, n):
+            for l in range(max(k, m), k + 1 if diagonal else n):
                 g.x.array[:] = self._modes[l].x.array
                 A[k, l] = A[l, k] = self.comm.allreduce(fem.assemble_scalar(form), op=MPI.SUM)
         return A
 
-    def _fix_sign(self, mode: fem.Function) -> fem.Function:
-        """Deterministic sign: the tip-averaged displacement's largest component is positive."""
-        tip = np.array([self.vector(self.tip_average_form(a)).dot(_compat.petsc_vec(mode)) for a in range(self.dim)])
+    def _fix_sign(self, mode: fem.Function, tip_maps: list[PETSc.Vec]) -> fem.Function:
+        """Deterministic sign: the tip-averaged displacement (assembled tip_average_form per
+        component in ``tip_maps``) has its largest component positive."""
+        tip = np.array([b.dot(_compat.petsc_vec(mode)) for b in tip_maps])
         if tip[np.argmax(np.abs(tip))] < 0:
             _compat.petsc_vec(mode).scale(-1.0)
             mode.x.scatter_forward()
@@ -404,11 +432,23 @@ class FlexibleBody:
             for b in range(d):
                 J[a, b] = self._scalar(self.dm(X[a] * X[b]))
                 D[a, b] = self.project(self.vector(self.dm(X[a] * v[b])))
-                Mab = _compat.assemble_matrix(self.dm(u[b] * v[a]), [], diagonal=0.0)
-                work = Mab.createVecLeft()
-                for l, phi_l in enumerate(vecs):
-                    Mab.mult(phi_l, work)  # (M_ab Φ_l)_i = ∫ φ_i[a] Φ_l[b]
-                    E[a, b, :, l] = [phi_k.dot(work) for phi_k in vecs]
+        # E[a, b, k, l] = ∫ Φ_k[a] Φ_l[b] dm from one matrix coupling every component pair,
+        # M_all[(i, a), (j, b)] = ∫ N_i N_j dm: M_all applied to component b of Φ_l holds
+        # ∫ N_i Φ_l[b] dm in every component a. Owned entries interleave the d components.
+        M_all = _compat.assemble_matrix(self.dm(sum(u[b] for b in range(d)) * sum(v[a] for a in range(d))), [],
+                                        diagonal=0.0)
+        component, work = M_all.createVecRight(), M_all.createVecLeft()
+        Phi = np.array([phi.array for phi in vecs]).reshape(n, -1)
+        for l, phi_l in enumerate(vecs):
+            for b in range(d):
+                component.set(0.0)
+                component.array[b::d] = phi_l.array[b::d]
+                M_all.mult(component, work)
+                for a in range(d):
+                    E[a, b, :, l] = Phi[:, a::d] @ work.array[a::d]
+        E = self.comm.allreduce(E, op=MPI.SUM)
+        for A in (M_all, component, work):
+            A.destroy()
         Kr = self._energy
 
         tip = np.zeros((3, n))
@@ -418,11 +458,12 @@ class FlexibleBody:
         for a in range(3):
             if d == 3 or a == 2:
                 rotation[a] = self.project(self.vector(self.small_rotation(v)[a] / self.tip_area * self.ds_tip))
+        K_sigma = self.geometric_stiffnesses(stiffening_states)
+        self.release_operators()
         return ReducedBody(
             name=self.name, mass=mass, S=S, J=J, C=C, D=D, E=E, K=Kr, omegas=self.omegas.copy(),
             n_corrections=len(self._modes) - self.n_eigen,
-            probes={"tip": tip, "tip_rotation": rotation},
-            K_sigma=self.geometric_stiffnesses(stiffening_states),
+            probes={"tip": tip, "tip_rotation": rotation}, K_sigma=K_sigma,
         )
 
     def load_site(self, where, name: str) -> LoadSite:
