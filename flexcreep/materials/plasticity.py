@@ -201,21 +201,40 @@ def von_mises_return(stress_trial, p_n, backstress_n, G, K, hardening: Hardening
                                   f"{int(np.sum(np.abs(f) > _NEWTON_RTOL * s_y))} points")
         dp[on] = x
         H[on] = hardening.yield_stress(pn + x, sy0[on])[1]
-    with np.errstate(invalid="ignore", divide="ignore"):
-        unit = np.where(norm[:, None] > 0.0, xi / np.where(norm > 0.0, norm, 1.0)[:, None], 0.0)  # N
+    unit = _unit(xi, norm)  # N
     n_flow = math.sqrt(1.5) * unit  # 3ξ/(2q): tensor components
     shear = tensors.shear_mask(model)
     stress = sigma_tr - (2.0 * G * dp)[:, None] * n_flow
     beta = beta_n + ((2.0 / 3.0) * Hk * dp)[:, None] * n_flow
     deps_p = dp[:, None] * np.where(shear, 2.0, 1.0) * n_flow
-    one = tensors.identity(model)
-    P = tensors.deviatoric_projector(model)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        theta = np.where(yielding, 1.0 - 3.0 * G * dp / np.where(q_tr > 0, q_tr, 1.0), 1.0)
-    theta_bar = np.where(yielding, 1.0 / (1.0 + (Hk + H) / (3.0 * G)) - (1.0 - theta), 0.0)
-    tangent = (K[:, None, None] * np.outer(one, one) + (2.0 * G * theta)[:, None, None] * P
-               - (2.0 * G * theta_bar)[:, None, None] * unit[:, :, None] * unit[:, None, :])
+    theta, theta_bar = np.ones(N), np.zeros(N)
+    G_on = G[on]
+    theta[on] = 1.0 - 3.0 * G_on * dp[on] / q_tr[on]  # q_tr > σ_y > 0 where yielding
+    theta_bar[on] = 1.0 / (1.0 + (Hk + H[on]) / (3.0 * G_on)) - (1.0 - theta[on])
+    tangent = _isotropic_plus_rank_one(K, 2.0 * G * theta, -2.0 * G * theta_bar, unit, model)
     return ReturnResult(stress, p_n + dp, beta, deps_p, tangent, yielding)
+
+
+def _unit(xi: np.ndarray, norm: np.ndarray) -> np.ndarray:
+    """ξ/|ξ| per point (N, ncomp); 0 where |ξ| = 0."""
+    unit = xi / np.where(norm > 0.0, norm, 1.0)[:, None]
+    unit[norm == 0.0] = 0.0
+    return unit
+
+
+def _isotropic_plus_rank_one(bulk: np.ndarray, two_mu: np.ndarray, c: np.ndarray, unit: np.ndarray,
+                             model: str) -> np.ndarray:
+    """bulk 1⊗1 + two_mu P + c unit⊗unit per point (N, ncomp, ncomp), P the deviatoric projector:
+    the rank-one part is the one array of that size, the isotropic part is added where it is
+    nonzero, on the normal block (the first three components of both layouts) and the shear
+    diagonal."""
+    N, n = unit.shape
+    tangent = (c[:, None] * unit)[:, :, None] * unit[:, None, :]
+    P = tensors.deviatoric_projector(model)
+    tangent[:, :3, :3] += bulk[:, None, None] + two_mu[:, None, None] * P[:3, :3]
+    shear_diagonal = tangent.reshape(N, n * n)[:, 3 * (n + 1)::n + 1]  # a view
+    shear_diagonal += two_mu[:, None] * P.diagonal()[3:]
+    return tangent
 
 
 def continuum_tangent(stress, backstress, p, G, K, hardening: Hardening, model: str = "3d", T=None) -> np.ndarray:
