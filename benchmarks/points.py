@@ -11,8 +11,9 @@ Each row times one call of a return mapping of flexcreep.materials.plasticity on
 trial stresses of which about 60 % lie outside the yield surface (plastic) and 40 % inside.
 Von Mises with mixed linear hardening (isotropic 2 GPa, kinematic 1 GPa) and a nonzero
 backstress; Tresca with linear isotropic hardening; creep with plasticity (Norton, n = 5,
-over 1 h) with linear isotropic hardening. The best of several repeats (wall clock, one
-core); the issue's target is 1e6 updates per second per core.
+over 1 h) with linear isotropic hardening. The best of several repeats, in CPU time of the
+process (time.process_time: per core, and what a loaded machine distorts least) and in wall
+clock; the issue's target is 1e6 updates per second per core.
 """
 
 from __future__ import annotations
@@ -63,13 +64,13 @@ def cases():
 def measure(update, n: int, repeats: int) -> dict:
     stress, beta = trial_states(n)
     p = np.full(n, 1e-3)
-    best = np.inf
+    cpu = wall = np.inf
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        c0, w0 = time.process_time(), time.perf_counter()
         result = update(stress, beta, p)
-        best = min(best, time.perf_counter() - t0)
-    return {"points": n, "seconds": best, "points_per_second": n / best,
-            "plastic_fraction": float(np.mean(result.yielding))}
+        cpu, wall = min(cpu, time.process_time() - c0), min(wall, time.perf_counter() - w0)
+    return {"points": n, "cpu_seconds": cpu, "wall_seconds": wall, "points_per_cpu_second": n / cpu,
+            "points_per_second": n / wall, "plastic_fraction": float(np.mean(result.yielding))}
 
 
 def main(argv=None) -> int:
@@ -81,10 +82,11 @@ def main(argv=None) -> int:
         for n in (10_000, 100_000):
             r = {"case": name, **measure(update, n, repeats)}
             results.append(r)
-            rows.append([name, n, f"{r['plastic_fraction']:.2f}", f"{1e3 * r['seconds']:.1f}",
-                         f"{r['points_per_second']:.3g}", "PASS" if r["points_per_second"] >= TARGET else "MISS"])
-    text = table("Point updates per second (3-D layout, one core, best of "
-                 f"{repeats})", ["update", "points", "plastic", "ms/call", "points/s", "≥ 1e6/s"], rows)
+            rows.append([name, n, f"{r['plastic_fraction']:.2f}", f"{1e3 * r['cpu_seconds']:.1f}",
+                         f"{r['points_per_cpu_second']:.3g}", f"{r['points_per_second']:.3g}",
+                         "PASS" if r["points_per_cpu_second"] >= TARGET else "MISS"])
+    text = table(f"Point updates per second (3-D layout, one core, best of {repeats})",
+                 ["update", "points", "plastic", "CPU ms/call", "points/CPU s", "points/wall s", "≥ 1e6/s"], rows)
     return finish(out, "points.json", [], {"results": results, "target_points_per_second": TARGET,
                                            "table": text}, info, t_start)
 

@@ -484,22 +484,25 @@ def tresca_return(stress_trial, p_n, backstress_n, G, K, hardening: Hardening, m
         elif normals is _EDGE_23:
             todo = todo[~keep]
     # back to the layout; the tangent of an isotropic tensor function of the trial strain
-    E = np.einsum("nia,nja->naij", axes, axes)  # E_a = e_a ⊗ e_a
-    stress = tensors.from_matrix(np.einsum("na,naij->nij", principal, E), model)
+    E = axes.transpose(0, 2, 1)[:, :, :, None] * axes.transpose(0, 2, 1)[:, :, None, :]  # E_a = e_a ⊗ e_a
+    stress = tensors.from_matrix((axes * principal[:, None, :]) @ axes.transpose(0, 2, 1), model)
     vE = np.stack([tensors.from_matrix(E[:, a], model) for a in range(3)], axis=1)  # (N, 3, ncomp)
     a = dsigma @ D_principal  # ∂σ_a/∂ε_b
-    tangent = np.einsum("nab,nai,nbj->nij", a, vE, vE)
+    tangent = vE.transpose(0, 2, 1) @ (a @ vE)
     for i, j in ((0, 1), (0, 2), (1, 2)):
         gap = trial[:, i] - trial[:, j]
         close = np.abs(gap) <= 1e-12 * np.maximum(np.abs(trial).max(axis=1), 1.0)
         with np.errstate(invalid="ignore", divide="ignore"):
             c = np.where(close, a[:, i, i] - a[:, i, j],
                          2.0 * G * (principal[:, i] - principal[:, j]) / np.where(close, 1.0, gap))
-        Sij = 0.5 * (np.einsum("ni,nj->nij", axes[:, :, i], axes[:, :, j])
-                     + np.einsum("ni,nj->nij", axes[:, :, j], axes[:, :, i]))
+        outer = axes[:, :, i, None] * axes[:, None, :, j]
+        Sij = 0.5 * (outer + outer.transpose(0, 2, 1))
         v = tensors.from_matrix(Sij, model)
         tangent += 2.0 * c[:, None, None] * v[:, :, None] * v[:, None, :]
-    deps_p = np.einsum("nij,nj->ni", np.linalg.inv(_elastic_D(G, K, model)), sigma_tr - stress)
+    relaxed = sigma_tr - stress  # D Δε_p, so Δε_p = dev/(2G) + tr/(9K) 1, shears engineering
+    deps_p = tensors.to_engineering(tensors.deviator(relaxed, model) / (2.0 * G[:, None])
+                                    + (tensors.trace(relaxed, model) / (9.0 * K))[:, None] * tensors.identity(model),
+                                    model)
     return ReturnResult(stress, p_n + dp, np.zeros_like(sigma_tr), deps_p, tangent, yielding)
 
 
