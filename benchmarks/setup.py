@@ -19,6 +19,7 @@ first, untimed set-up of a 2-division mesh warms the form cache.
 from __future__ import annotations
 
 import argparse
+import resource
 import sys
 import time
 from pathlib import Path
@@ -26,6 +27,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))  # run from a checkout without installing
+
+from mpi4py import MPI  # noqa: E402
 
 from benchmarks.core import COMM, banner, finish, table  # noqa: E402
 from flexcreep.fem.body import BodyModel, FlexibleBody  # noqa: E402
@@ -37,15 +40,16 @@ STATES = ("omega_z2", "alpha_z", "a_y")
 
 
 def set_up(divisions: tuple[int, ...], n_modes: int) -> dict:
-    """Seconds of each set-up phase (slowest rank), the dofs and the frequencies [Hz]."""
+    """Wall and CPU seconds of each set-up phase (the slowest rank's CPU), dofs, frequencies [Hz]."""
     kind = "box" if len(divisions) == 3 else "rectangle"
     geometry = LinkGeometry(kind, 1.0, 0.1, 0.04)
-    seconds = {}
+    seconds, cpu = {}, {}
 
     def phase(name, work):
         COMM.barrier()
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         result = work()
+        cpu[name] = COMM.allreduce(time.process_time() - c0, op=MPI.MAX)
         COMM.barrier()
         seconds[name] = time.perf_counter() - t0
         return result
@@ -55,9 +59,11 @@ def set_up(divisions: tuple[int, ...], n_modes: int) -> dict:
     omegas = phase("modes", lambda: body.compute_modes(n_modes).copy())
     phase("correction", lambda: body.add_static_corrections([body.unit_load_form("a_y")]))
     phase("reduce + K_σ", lambda: body.reduce(n_modes, STATES))
-    seconds["total"] = sum(seconds.values())
+    seconds["total"], cpu["total"] = sum(seconds.values()), sum(cpu.values())
     dofs = body.V.dofmap.index_map.size_global * body.V.dofmap.index_map_bs
+    peak = COMM.allreduce(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, op=MPI.MAX)
     return {"divisions": list(divisions), "dofs": dofs, "modes": n_modes, "seconds": seconds,
+            "cpu_seconds": cpu, "peak_rss_mb_per_rank": peak,
             "frequencies_hz": (omegas / (2 * 3.141592653589793)).tolist()}
 
 
@@ -74,10 +80,12 @@ def main(argv=None) -> int:
     result = set_up(divisions, args.modes)
     if COMM.rank != 0:
         return 0
-    s = result["seconds"]
+    s, c = result["seconds"], result["cpu_seconds"]
     text = table(f"Set-up of a P2 link on {list(divisions)} ({result['dofs']} dofs, {args.modes} modes, "
-                 f"{COMM.size} rank{'s' * (COMM.size > 1)}) [s]", list(s), [[f"{v:.2f}" for v in s.values()]],
-                 f"frequencies [Hz]: {', '.join(f'{f:.6g}' for f in result['frequencies_hz'])}")
+                 f"{COMM.size} rank{'s' * (COMM.size > 1)}) [s]", ["", *s],
+                 [["wall", *(f"{v:.2f}" for v in s.values())], ["CPU", *(f"{v:.2f}" for v in c.values())]],
+                 f"frequencies [Hz]: {', '.join(f'{f:.6g}' for f in result['frequencies_hz'])}\n"
+                 f"peak memory {result['peak_rss_mb_per_rank']:.0f} MB per rank; CPU: the slowest rank's")
     out.mkdir(parents=True, exist_ok=True)
     name = f"setup-{'x'.join(map(str, divisions))}-{COMM.size}.json"
     return finish(out, name, [], {**result, "ranks": COMM.size, "table": text}, info, t_start)

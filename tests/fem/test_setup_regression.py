@@ -1,10 +1,12 @@
 """The body set-up (modes, corrections, reduction, K_σ) against the values the code gave before
 it was made faster (issue 13): `python tests/fem/test_setup_regression.py --write` stored them
 from the untouched code in tests/fem/data/setup_reference.npz. A faster set-up must compute the
-same numbers: frequencies to 1e-10 relative each, every other array to 1e-10 of its largest
-entry, except those linear in the mode shapes (C, D, E, probes, K_σ) on 2 ranks, to 2e-9: the
-eigensolver converges the shapes to about 1e-10 (tol 1e-12), and the previous code itself gave
-them to 9e-10 on 2 ranks against its serial run. Serially and on 2 ranks (MPI tier)."""
+same numbers: frequencies to 1e-10 relative each, the inertia (mass, S, J) and the modal
+stiffness K (quadratic in the shape error) to 1e-10 of their largest entry, and the arrays
+linear in the mode shapes (C, D, E, probes, K_σ) to 1e-8 of theirs. The shapes themselves are
+determined only to about 1e-9 by the eigensolver (tol 1e-12): the previous code gave them to
+9e-10 on 2 ranks against its serial run, and 1.5e-9 with OpenBLAS for the reference BLAS (the
+faster code gives the serial values exactly). Serially and on 2 ranks (MPI tier)."""
 
 from __future__ import annotations
 
@@ -53,7 +55,7 @@ def test_set_up_equals_the_stored_values_of_the_previous_code(case):
         scale = np.abs(ref).max() if "omegas" not in key else np.abs(ref)
         deviation = np.max(np.abs(value - ref) / scale)
         linear_in_shapes = key.split("/")[1][0] in "CDEpK" and not key.endswith("/K")
-        tolerance = 2e-9 if linear_in_shapes and MPI.COMM_WORLD.size > 1 else 1e-10
+        tolerance = 1e-8 if linear_in_shapes else 1e-10
         assert deviation < tolerance, f"{key}: deviation {deviation:.1e}"
 
 
