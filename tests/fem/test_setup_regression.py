@@ -6,13 +6,16 @@ stiffness K (quadratic in the shape error) to 1e-10 of their largest entry, and 
 linear in the mode shapes (C, D, E, probes, K_σ) to 1e-8 of theirs. The shapes themselves are
 determined only to about 1e-9 by the eigensolver (tol 1e-12): the previous code gave them to
 9e-10 on 2 ranks against its serial run, and 1.5e-9 with OpenBLAS for the reference BLAS (the
-faster code gives the serial values exactly). Serially and on 2 ranks (MPI tier)."""
+faster code gives the serial values exactly). Serially and on 2 ranks (MPI tier). The values
+are those of Debian 12's stack (dolfinx 0.5.2); on another dolfinx, the tolerances are ten
+times wider (test_cross_version's 1e-9 for frequencies between Debian 12 and 13)."""
 
 from __future__ import annotations
 
 import sys
 from pathlib import Path
 
+import dolfinx
 import numpy as np
 import pytest
 from bodies import make_body
@@ -49,18 +52,19 @@ def test_set_up_equals_the_stored_values_of_the_previous_code(case):
     reference = np.load(REFERENCE)
     arrays = set_up(case)
     assert sorted(arrays) == sorted(k for k in reference.files if k.startswith(case + "/"))
+    widen = 1.0 if str(reference["dolfinx"]) == dolfinx.__version__ else 10.0
     for key, value in arrays.items():
         ref = reference[key]
         assert value.shape == ref.shape, key
         scale = np.abs(ref).max() if "omegas" not in key else np.abs(ref)
         deviation = np.max(np.abs(value - ref) / scale)
         linear_in_shapes = key.split("/")[1][0] in "CDEpK" and not key.endswith("/K")
-        tolerance = 1e-8 if linear_in_shapes else 1e-10
+        tolerance = widen * (1e-8 if linear_in_shapes else 1e-10)
         assert deviation < tolerance, f"{key}: deviation {deviation:.1e}"
 
 
 if __name__ == "__main__" and "--write" in sys.argv:
-    values = {}
+    values = {"dolfinx": np.array(dolfinx.__version__)}
     for name in CASES:
         values.update(set_up(name, MPI.COMM_SELF))
     np.savez(REFERENCE, **values)
