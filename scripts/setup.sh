@@ -48,6 +48,7 @@ COMMON_PKGS=(
     python3-dolfinx-real python3-petsc4py-real python3-slepc4py-real
     python3-gmsh python3-mpi4py python3-scipy python3-matplotlib python3-sympy python3-pytest
     python3-meshio python3-h5py
+    libopenblas0-serial  # BLAS for MUMPS: 3x faster 3-D factorisations than reference BLAS (benchmarks/README.md)
     openmpi-bin make ca-certificates git
 )
 case "$OS_ID:$CODENAME" in
