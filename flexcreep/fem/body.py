@@ -438,7 +438,7 @@ class FlexibleBody:
         M_all = _compat.assemble_matrix(self.dm(sum(u[b] for b in range(d)) * sum(v[a] for a in range(d))), [],
                                         diagonal=0.0)
         component, work = M_all.createVecRight(), M_all.createVecLeft()
-        Phi = np.array([phi.array for phi in vecs]).reshape(n, -1)
+        Phi = np.array([phi.array for phi in vecs])  # (n, owned entries)
         for l, phi_l in enumerate(vecs):
             for b in range(d):
                 component.set(0.0)
