@@ -202,21 +202,40 @@ def von_mises_return(stress_trial, p_n, backstress_n, G, K, hardening: Hardening
                                   f"{int(np.sum(np.abs(f) > _NEWTON_RTOL * s_y))} points")
         dp[on] = x
         H[on] = hardening.yield_stress(pn + x, sy0[on])[1]
-    with np.errstate(invalid="ignore", divide="ignore"):
-        unit = np.where(norm[:, None] > 0.0, xi / np.where(norm > 0.0, norm, 1.0)[:, None], 0.0)  # N
+    unit = _unit(xi, norm)  # N
     n_flow = math.sqrt(1.5) * unit  # 3ξ/(2q): tensor components
     shear = tensors.shear_mask(model)
     stress = sigma_tr - (2.0 * G * dp)[:, None] * n_flow
     beta = beta_n + ((2.0 / 3.0) * Hk * dp)[:, None] * n_flow
     deps_p = dp[:, None] * np.where(shear, 2.0, 1.0) * n_flow
-    one = tensors.identity(model)
-    P = tensors.deviatoric_projector(model)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        theta = np.where(yielding, 1.0 - 3.0 * G * dp / np.where(q_tr > 0, q_tr, 1.0), 1.0)
-    theta_bar = np.where(yielding, 1.0 / (1.0 + (Hk + H) / (3.0 * G)) - (1.0 - theta), 0.0)
-    tangent = (K[:, None, None] * np.outer(one, one) + (2.0 * G * theta)[:, None, None] * P
-               - (2.0 * G * theta_bar)[:, None, None] * unit[:, :, None] * unit[:, None, :])
+    theta, theta_bar = np.ones(N), np.zeros(N)
+    G_on = G[on]
+    theta[on] = 1.0 - 3.0 * G_on * dp[on] / q_tr[on]  # q_tr > σ_y > 0 where yielding
+    theta_bar[on] = 1.0 / (1.0 + (Hk + H[on]) / (3.0 * G_on)) - (1.0 - theta[on])
+    tangent = _isotropic_plus_rank_one(K, 2.0 * G * theta, -2.0 * G * theta_bar, unit, model)
     return ReturnResult(stress, p_n + dp, beta, deps_p, tangent, yielding)
+
+
+def _unit(xi: np.ndarray, norm: np.ndarray) -> np.ndarray:
+    """ξ/|ξ| per point (N, ncomp); 0 where |ξ| = 0."""
+    unit = xi / np.where(norm > 0.0, norm, 1.0)[:, None]
+    unit[norm == 0.0] = 0.0
+    return unit
+
+
+def _isotropic_plus_rank_one(bulk: np.ndarray, two_mu: np.ndarray, c: np.ndarray, unit: np.ndarray,
+                             model: str) -> np.ndarray:
+    """bulk 1⊗1 + two_mu P + c unit⊗unit per point (N, ncomp, ncomp), P the deviatoric projector:
+    the rank-one part is the one array of that size, the isotropic part is added where it is
+    nonzero, on the normal block (the first three components of both layouts) and the shear
+    diagonal."""
+    N, n = unit.shape
+    tangent = (c[:, None] * unit)[:, :, None] * unit[:, None, :]
+    P = tensors.deviatoric_projector(model)
+    tangent[:, :3, :3] += bulk[:, None, None] + two_mu[:, None, None] * P[:3, :3]
+    shear_diagonal = tangent.reshape(N, n * n)[:, 3 * (n + 1)::n + 1]  # a view
+    shear_diagonal += two_mu[:, None] * P.diagonal()[3:]
+    return tangent
 
 
 def continuum_tangent(stress, backstress, p, G, K, hardening: Hardening, model: str = "3d", T=None) -> np.ndarray:
@@ -458,22 +477,25 @@ def tresca_return(stress_trial, p_n, backstress_n, G, K, hardening: Hardening, m
         elif normals is _EDGE_23:
             todo = todo[~keep]
     # back to the layout; the tangent of an isotropic tensor function of the trial strain
-    E = np.einsum("nia,nja->naij", axes, axes)  # E_a = e_a ⊗ e_a
-    stress = tensors.from_matrix(np.einsum("na,naij->nij", principal, E), model)
+    E = axes.transpose(0, 2, 1)[:, :, :, None] * axes.transpose(0, 2, 1)[:, :, None, :]  # E_a = e_a ⊗ e_a
+    stress = tensors.from_matrix((axes * principal[:, None, :]) @ axes.transpose(0, 2, 1), model)
     vE = np.stack([tensors.from_matrix(E[:, a], model) for a in range(3)], axis=1)  # (N, 3, ncomp)
     a = dsigma @ D_principal  # ∂σ_a/∂ε_b
-    tangent = np.einsum("nab,nai,nbj->nij", a, vE, vE)
+    tangent = vE.transpose(0, 2, 1) @ (a @ vE)
     for i, j in ((0, 1), (0, 2), (1, 2)):
         gap = trial[:, i] - trial[:, j]
         close = np.abs(gap) <= 1e-12 * np.maximum(np.abs(trial).max(axis=1), 1.0)
         with np.errstate(invalid="ignore", divide="ignore"):
             c = np.where(close, a[:, i, i] - a[:, i, j],
                          2.0 * G * (principal[:, i] - principal[:, j]) / np.where(close, 1.0, gap))
-        Sij = 0.5 * (np.einsum("ni,nj->nij", axes[:, :, i], axes[:, :, j])
-                     + np.einsum("ni,nj->nij", axes[:, :, j], axes[:, :, i]))
+        outer = axes[:, :, i, None] * axes[:, None, :, j]
+        Sij = 0.5 * (outer + outer.transpose(0, 2, 1))
         v = tensors.from_matrix(Sij, model)
         tangent += 2.0 * c[:, None, None] * v[:, :, None] * v[:, None, :]
-    deps_p = np.einsum("nij,nj->ni", np.linalg.inv(_elastic_D(G, K, model)), sigma_tr - stress)
+    relaxed = sigma_tr - stress  # D Δε_p, so Δε_p = dev/(2G) + tr/(9K) 1, shears engineering
+    deps_p = tensors.to_engineering(tensors.deviator(relaxed, model) / (2.0 * G[:, None])
+                                    + (tensors.trace(relaxed, model) / (9.0 * K))[:, None] * tensors.identity(model),
+                                    model)
     return ReturnResult(stress, p_n + dp, np.zeros_like(sigma_tr), deps_p, tangent, yielding)
 
 
