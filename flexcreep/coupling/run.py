@@ -599,7 +599,7 @@ def frequencies(plan: RunPlan, comm: MPI.Comm = MPI.COMM_WORLD, spins=()) -> dic
             records.append(BodyRun(bplan, body, body.reduce(bplan.n_modes, states), None, None))
     if not len(spins):
         return result
-    bodies = tree_bodies(plan, records)
+    bodies = tree_bodies(plan, records, timer)
     link = SwingingLink.of_tree(bodies, np.zeros(3)) if plan.fast_path else None
     if link is not None:
         if link.n:  # a rigid body has no frequencies at any spin
