@@ -2,6 +2,11 @@
 
 Without a scene file the built-in paper arm is used. ``--set KEY=VALUE`` (repeatable)
 overrides a scene field, e.g. ``--set simulation.dt=1e-4 --set bodies.0.modes.count=8``.
+
+Every error ends in one line ``flexcreep: ...`` on standard error and a non-zero exit
+(2: the scene or the output folder is wrong, 1: the run failed, 130/143: SIGINT/SIGTERM
+stopped it; ``--debug`` adds the traceback). On several ranks, an error that only one rank
+met ends every rank: that rank reports it and aborts the communicator.
 """
 
 from __future__ import annotations
@@ -9,10 +14,14 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import traceback
 from pathlib import Path
 
 import numpy as np
 
+from flexcreep.io import interrupt
+from flexcreep.io.interrupt import Interrupted
+from flexcreep.io.output import OutputError
 from flexcreep.scene import schema
 
 
@@ -24,6 +33,7 @@ def _parser() -> argparse.ArgumentParser:
         sp.add_argument("scene", nargs="?", help="scene TOML (default: the paper's arm)")
         sp.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                         help="override a scene field (repeatable)")
+        sp.add_argument("--debug", action="store_true", help="show the traceback of an error")
 
     run = sub.add_parser("run", help="run a scene and write outputs")
     scene_args(run)
@@ -55,11 +65,31 @@ def _spin_range(text: str) -> list[float]:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """The command line; every error is reported here (see the module doc)."""
     args = _parser().parse_args(argv)
     from mpi4py import MPI
 
     comm = MPI.COMM_WORLD
     say = print if comm.rank == 0 else (lambda *a, **k: None)
+    interrupt.install()
+    try:
+        return _command(args, comm, say)
+    except Interrupted as err:
+        say(f"flexcreep: {err}", file=sys.stderr)
+        return err.exit_code
+    except Exception as err:  # anything else: one message, and no rank left waiting
+        if args.debug:
+            traceback.print_exc()
+        if getattr(err, "every_rank", False) or comm.size == 1:  # every rank raised it (fem.collective)
+            say(f"flexcreep: error: {type(err).__name__}: {err}", file=sys.stderr)
+            return 1
+        print(f"flexcreep: error on rank {comm.rank} of {comm.size}: {type(err).__name__}: {err}",
+              file=sys.stderr, flush=True)
+        comm.Abort(1)
+        return 1  # not reached: Abort ends every rank
+
+
+def _command(args, comm, say) -> int:
     try:
         scene = schema.load(args.scene, args.set)
     except schema.SceneError as err:
@@ -106,9 +136,13 @@ def main(argv: list[str] | None = None) -> int:
     out = Path(args.out) if args.out else Path("out") / scene["name"]
     try:
         summary = runner.run(plan, out, comm, progress=not args.quiet)
+    except OutputError as err:
+        say(f"flexcreep: {err}", file=sys.stderr)
+        return 2
     except runner.RunFailed as err:
-        say(f"flexcreep: run failed: {err}", file=sys.stderr)
-        return 1
+        say(f"flexcreep: run {err.status}: {err}", file=sys.stderr)
+        stop = interrupt.requested(comm) if err.status == "interrupted" else None
+        return 1 if stop is None else stop.exit_code
     wall = summary["wall_seconds"]
     say(f"{scene['name']}: {summary['steps']} steps to t = {summary['t_final']:.4g} s in "
         f"{wall['total']:.2f} s ({summary['microseconds_per_step']:.0f} µs/step); outputs in {out}")

@@ -7,8 +7,8 @@ history files and all ranks write the XDMF collectively.
 
 from __future__ import annotations
 
-import json
 import resource
+import signal
 import sys
 import time
 from dataclasses import dataclass, field, replace
@@ -24,7 +24,9 @@ from flexcreep.fem._compat import DOLFINX_VERSION
 from flexcreep.fem.body import BodyModel, FlexibleBody
 from flexcreep.fem.mesh import LinkGeometry, MeshSpec, link_mesh, msh_path
 from flexcreep.fem.quadrature import QuadratureBridge
-from flexcreep.io.probes import ProbeSeries
+from flexcreep.io import interrupt
+from flexcreep.io.interrupt import Interrupted
+from flexcreep.io.output import OutputFolder
 from flexcreep.io.xdmf import BodyXDMF
 from flexcreep.materials.creep import CreepLaw
 from flexcreep.materials.thermal import TemperatureField
@@ -95,7 +97,12 @@ class RunPlan:
 
 
 class RunFailed(RuntimeError):
-    """The time loop stopped; outputs up to the last good step were written."""
+    """The time loop stopped (``status``: "failed", or "interrupted" by a signal); outputs up to
+    the last good step were written."""
+
+    def __init__(self, message: str, status: str = "failed"):
+        super().__init__(message)
+        self.status = status
 
 
 @dataclass
@@ -133,15 +140,14 @@ def probe_columns(dim: int, dynamic_creep: bool = False) -> list[str]:
 
 
 def run(plan: RunPlan, out: Path, comm: MPI.Comm = MPI.COMM_WORLD, progress: bool = True) -> dict:
-    """Run the plan, write ``out``/summary.json, probes.csv, XDMF and plots; return the summary."""
-    out = Path(out)
-    if comm.rank == 0:
-        out.mkdir(parents=True, exist_ok=True)
-    comm.barrier()
-    timer = Timer()
-    t_start = time.perf_counter()
-    if plan.tree:
-        return _run_tree(plan, out, comm, progress, timer, t_start)
+    """Run the plan, write ``out``/summary.json, probes.csv, XDMF and plots; return the summary.
+    The folder holds this run's files only, written as the run goes (io.output)."""
+    with OutputFolder(out, comm, plan.name, [b.name for b in plan.bodies]) as folder:
+        return (_run_tree if plan.tree else _run_link)(plan, folder, comm, progress, Timer(), time.perf_counter())
+
+
+def _run_link(plan: RunPlan, out: OutputFolder, comm: MPI.Comm, progress: bool, timer: Timer, t_start: float) -> dict:
+    """A single link on a prescribed joint, with its creep, thermal and stiffening options."""
     (bplan,) = plan.bodies
     body = build_body(bplan, comm, timer)
     material, model = bplan.model.material, body.element_model
@@ -188,7 +194,7 @@ def run(plan: RunPlan, out: Path, comm: MPI.Comm = MPI.COMM_WORLD, progress: boo
     q0 = system.initial_deflection(plan.initial, 0.0)
     state = integrator.initial_state(system, 0.0, q0, np.zeros(n))
     tip = reduced.probes["tip"][: body.dim]
-    series = ProbeSeries(probe_columns(body.dim, dynamic is not None))
+    series = out.series("probes.csv", probe_columns(body.dim, dynamic is not None))
     work = 0.0
     power_prev = None
 
@@ -254,7 +260,8 @@ def run(plan: RunPlan, out: Path, comm: MPI.Comm = MPI.COMM_WORLD, progress: boo
 
 def _time_loop(plan, integrator, system, state, record, write, timer, progress, comm, advance=None):
     """Integrate to t_end, recording every step and writing every output.every steps; a
-    failure stops the loop and is returned (the last good state is kept). ``advance(state)``
+    failure or an interruption (SIGINT, SIGTERM: io.interrupt) stops the loop between steps
+    and is returned as the exception (the last good state is kept). ``advance(state)``
     updates what follows each accepted step (dynamic creep) before the step counts."""
     n_steps = int(round(plan.t_end / plan.dt))
     steps_done, error = 0, None
@@ -263,8 +270,11 @@ def _time_loop(plan, integrator, system, state, record, write, timer, progress, 
         record(state)
         if write:
             write(state)
-        with timer.phase("time stepping"):
+        with timer.phase("time stepping"), interrupt.deferred():
             for i in range(1, n_steps + 1):
+                stop = interrupt.requested(comm)
+                if stop is not None:
+                    raise stop
                 new = integrator.step(system, state)
                 if advance is not None:
                     advance(new)
@@ -276,17 +286,21 @@ def _time_loop(plan, integrator, system, state, record, write, timer, progress, 
                 if progress and comm.rank == 0 and i % report_every == 0:
                     print(f"[flexcreep] {plan.name}: t = {state.t:.4g} s ({100 * i // n_steps}%)",
                           file=sys.stderr, flush=True)
-    except (RuntimeError, ArithmeticError, np.linalg.LinAlgError) as err:
-        error = f"{type(err).__name__}: {err}"
+    except (RuntimeError, ArithmeticError, ValueError, np.linalg.LinAlgError, Interrupted) as err:
+        error = err
+    except KeyboardInterrupt:  # SIGINT where io.interrupt.install was not called (the Python API)
+        error = Interrupted(signal.SIGINT)
     return state, steps_done, error
 
 
 def _summary(plan, comm, timer, t_start, state, steps_done, error, series, bodies) -> dict:
+    """The summary of a finished loop; ``error``: None, or the exception that stopped it."""
     loop_seconds = timer.seconds.get("time stepping", 0.0) - timer.seconds.get("output", 0.0)
+    interrupted = isinstance(error, Interrupted)
     return {
         "scene": plan.name,
-        "status": "ok" if error is None else "failed",
-        "error": error,
+        "status": "ok" if error is None else "interrupted" if interrupted else "failed",
+        "error": None if error is None else str(error) if interrupted else f"{type(error).__name__}: {error}",
         "t_final": state.t,
         "steps": steps_done,
         "dt": plan.dt,
@@ -303,19 +317,19 @@ def _summary(plan, comm, timer, t_start, state, steps_done, error, series, bodie
     }
 
 
-def _finish(out, plan, summary, series, comm, title) -> dict:
-    """Write probes.csv, summary.json and the plot (rank 0); raise RunFailed after a failure.
-    Every rank returns once the files are written (so any rank may read them)."""
-    if comm.rank == 0:
-        series.write_csv(out / "probes.csv")
-        (out / "summary.json").write_text(json.dumps(summary, indent=2))
-        if plan.plots:
-            from flexcreep.io.plots import plot_probes
+def _finish(out: OutputFolder, plan, summary, series, comm, title) -> dict:
+    """Write probes.csv, summary.json and the plot (rank 0); raise RunFailed after a failure
+    or an interruption. Every rank returns once the files are written (so any rank may read
+    them), or raises rank 0's error in writing them."""
+    plots = {}
+    if plan.plots:
+        from flexcreep.io.plots import plot_probes
 
-            plot_probes(series, out / "probes.png", title)
-    comm.barrier()
-    if summary["error"] is not None:
-        raise RunFailed(f"{plan.name}: {summary['error']}; outputs up to t = {summary['t_final']:g} s are in {out}")
+        plots["probes.png"] = lambda path: plot_probes(series, path, title)
+    out.finish(summary, plots)
+    if summary["status"] != "ok":
+        raise RunFailed(f"{plan.name}: {summary['error']}; outputs up to t = {summary['t_final']:g} s are in {out}",
+                        summary["status"])
     return summary
 
 
@@ -344,7 +358,7 @@ def build_tree_bodies(plan: RunPlan, comm: MPI.Comm, timer: Timer):
     return fe, reduced, tree_bodies
 
 
-def _run_tree(plan: RunPlan, out: Path, comm: MPI.Comm, progress: bool, timer: Timer, t_start: float) -> dict:
+def _run_tree(plan: RunPlan, out: OutputFolder, comm: MPI.Comm, progress: bool, timer: Timer, t_start: float) -> dict:
     """Several bodies, free or sliding joints or other axes: Kane's equations of the tree
     (multibody.tree)."""
     fe, reduced, tree_bodies = build_tree_bodies(plan, comm, timer)
@@ -364,7 +378,7 @@ def _run_tree(plan: RunPlan, out: Path, comm: MPI.Comm, progress: bool, timer: T
                for c in [*probe_columns(tip)[:tip], "angle", *(["slide"] if slide else []), "joint_torque",
                          *(f"joint_F{a}" for a in "xyz"[:d])]]
     energies = ("kinetic", "strain", "gravity", "springs")
-    series = ProbeSeries(columns + [f"energy_{e}" for e in energies] + ["energy_total"])
+    series = out.series("probes.csv", columns + [f"energy_{e}" for e in energies] + ["energy_total"])
 
     def record(s: State):
         kin = tree.kinematics(s.t, s.q, s.v)

@@ -2,19 +2,29 @@
 
 from __future__ import annotations
 
-import csv
 from pathlib import Path
 
 import numpy as np
 
+from flexcreep.io import atomic
+
 
 class ProbeSeries:
-    def __init__(self, columns: list[str]):
+    def __init__(self, columns: list[str], on_record=None):
+        """``on_record(series)``, if given, is called after every recorded row (the output
+        folder flushes its series from there)."""
         self.columns = list(columns)
         self._rows: list[list[float]] = []
+        self._lines = [",".join(["t", *self.columns]) + "\n"]  # the CSV, formatted once per row
+        self._on_record = on_record
 
     def record(self, t: float, values) -> None:
         self._rows.append([t, *map(float, values)])
+        if self._on_record is not None:
+            self._on_record(self)
+
+    def __len__(self) -> int:
+        return len(self._rows)
 
     @property
     def data(self) -> np.ndarray:
@@ -23,12 +33,14 @@ class ProbeSeries:
     def column(self, name: str) -> np.ndarray:
         return self.data[:, 1 + self.columns.index(name)]
 
+    def csv(self) -> str:
+        """The series as CSV text (full precision: repr of every value)."""
+        self._lines += [",".join(map(repr, row)) + "\n" for row in self._rows[len(self._lines) - 1:]]
+        return "".join(self._lines)
+
     def write_csv(self, path: Path) -> None:
-        with open(path, "w", newline="") as f:
-            writer = csv.writer(f)
-            writer.writerow(["t", *self.columns])
-            for row in self._rows:
-                writer.writerow([repr(x) for x in row])
+        """Write (atomically: a kill never leaves half a file) the series as CSV."""
+        atomic.write_text(path, self.csv())
 
     def extremes(self) -> dict:
         """Per column: max |value| and final value (the summary's probe block)."""

@@ -7,6 +7,11 @@ such as ``von_mises`` and ``temperature``). In ParaView, *Warp By Vector* with `
 shows the link swinging; with ``displacement`` (scaled up) its deformation. Both dolfinx
 versions write exactly these (P1 vectors and DG0 scalars are the fields whose XDMF form
 0.5 and 0.9 agree on).
+
+The file is closed after every output time and reopened to append the next: HDF5 keeps
+an open file's metadata in memory, so a run killed with the file open would leave the
+whole series unreadable; closed, it is readable up to the last output time (the cost is
+measured in docs/reliability.md).
 """
 
 from __future__ import annotations
@@ -30,8 +35,8 @@ class BodyXDMF:
         self.body = body
         self.bridge = bridge
         self.path = Path(path)
-        self._file = XDMFFile(body.comm, str(self.path), "w")
-        self._file.write_mesh(body.mesh)
+        with XDMFFile(body.comm, str(self.path), "w") as file:
+            file.write_mesh(body.mesh)
         V1 = _compat.vector_space(body.mesh, 1)
         d = body.dim
         self._u = fem.Function(body.V)
@@ -55,15 +60,15 @@ class BodyXDMF:
         w = self._X + u
         shift = np.zeros(d) if origin is None else np.asarray(origin)[:d]
         self._r1.x.array[:] = (w @ rotation[:d, :d].T + shift - self._X).ravel()
-        self._file.write_function(self._u1, t)
-        self._file.write_function(self._r1, t)
         for name, function in self._cell.items():
             function.x.array[self._cell_dofs] = self.bridge.cell_average(point_fields[name])
             function.x.scatter_forward()
-            self._file.write_function(function, t)
+        with XDMFFile(self.body.comm, str(self.path), "a") as file:
+            for function in (self._u1, self._r1, *self._cell.values()):
+                file.write_function(function, t)
 
     def close(self) -> None:
-        self._file.close()
+        """Nothing is held open between writes (kept so that callers need not know)."""
 
     def __enter__(self):
         return self
