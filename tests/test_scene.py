@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import copy
 import math
+import shutil
 import subprocess
 import sys
 import tomllib
@@ -92,7 +93,7 @@ EXTRA_BAD = {
 }
 
 # Free-text fields: any string is valid, so only the wrong-type values apply.
-FREE_TEXT = {"description", B + "name"}
+FREE_TEXT = {"description"}
 
 BAD_CASES = [(f.path, v) for f in FIELDS for v in f.bad] + [
     (path, v) for path, values in EXTRA_BAD.items() for v in values
@@ -330,7 +331,7 @@ def test_mesh_file_relative_to_scene_file(tmp_path):
     assert "bodies[0].mesh.file" in message and "does not exist" in message, message
     with pytest.raises(SceneError, match=r"bodies\[0\]\.mesh\.file"):
         schema.load(scene_file)
-    (tmp_path / "link.msh").write_text("")  # existence is all validation checks
+    shutil.copy(ROOT / "meshes" / "paper_link.msh", tmp_path / "link.msh")  # the default geometry's mesh
     assert schema.load(scene_file)["bodies"][0]["mesh"]["file"] == str((tmp_path / "link.msh").resolve())
 
 

@@ -13,6 +13,8 @@ import dolfinx.fem.petsc
 from dolfinx.io import gmshio
 from mpi4py import MPI
 
+from flexcreep.fem.collective import on_root
+
 DOLFINX_VERSION = dolfinx.__version__
 
 
@@ -24,10 +26,16 @@ def read_msh(path: Path, comm: MPI.Comm, gdim: int):
     """
     import gmsh
 
-    if comm.rank == 0:
+    def open_msh():
         gmsh.initialize()
         gmsh.option.setNumber("General.Terminal", 0)
-        gmsh.open(str(path))
+        try:
+            gmsh.open(str(path))
+        except Exception:  # gmsh's parser error: close gmsh, every rank raises it
+            gmsh.finalize()
+            raise
+
+    on_root(comm, open_msh)
     try:
         result = gmshio.model_to_mesh(gmsh.model, comm, 0, gdim=gdim)
     finally:

@@ -27,6 +27,7 @@ from pathlib import Path
 from mpi4py import MPI
 
 from flexcreep.fem import _compat
+from flexcreep.fem.collective import on_root
 
 CELL_TAG = 1
 JOINT_TAG = 1
@@ -90,13 +91,63 @@ def msh_path(geometry: LinkGeometry, spec: MeshSpec) -> Path:
 def link_mesh(geometry: LinkGeometry, spec: MeshSpec, comm: MPI.Comm = MPI.COMM_WORLD) -> LinkMesh:
     """Generate (on rank 0, unless cached) and read the link mesh on ``comm``."""
     path = msh_path(geometry, spec)
-    if comm.rank == 0 and not path.exists():
-        if spec.file is not None:
-            raise FileNotFoundError(f"mesh.file = {spec.file!r} does not exist")
-        _write_msh(geometry, spec, path)
-    comm.barrier()
+    on_root(comm, _ensure_msh, geometry, spec, path)
     mesh, cell_tags, facet_tags = _compat.read_msh(path, comm, geometry.dim)
     return LinkMesh(mesh, cell_tags, facet_tags, path)
+
+
+def _ensure_msh(geometry: LinkGeometry, spec: MeshSpec, path: Path) -> None:
+    if spec.file is not None:
+        check_msh(path, geometry, "mesh.file")
+    elif not path.exists():
+        _write_msh(geometry, spec, path)
+
+
+def check_msh(path: Path, geometry: LinkGeometry, field: str) -> int:
+    """Check that ``path`` is a readable Gmsh mesh of the link: its dimension, the physical
+    groups above, and the joint and tip faces at x = 0 and x = length; return its number of
+    nodes. Raises ValueError naming ``field`` and what is wrong."""
+    import gmsh
+    import numpy as np
+
+    name = f"{field} = {str(path)!r}"
+    if not path.exists():
+        raise ValueError(f"{name} does not exist")
+    if path.is_dir():
+        raise ValueError(f"{name} is a folder; need a Gmsh .msh file")
+    try:
+        with open(path, "rb") as f:
+            f.read(1)
+    except OSError as err:
+        raise ValueError(f"{name} cannot be read: {err.strerror}") from None
+    gmsh.initialize()
+    try:
+        gmsh.option.setNumber("General.Terminal", 0)
+        try:
+            gmsh.merge(str(path))
+        except Exception as err:  # gmsh raises a bare Exception with its parser's message
+            raise ValueError(f"{name} is not a Gmsh mesh: {err}") from None
+        _, coords, _ = gmsh.model.mesh.getNodes()
+        dim = gmsh.model.getDimension()
+        if len(coords) == 0 or dim < 1:
+            raise ValueError(f"{name} holds no mesh")
+        if dim != geometry.dim:
+            raise ValueError(f"{name} is a {dim}-D mesh; a {geometry.kind} link needs a {geometry.dim}-D one")
+        groups = set(gmsh.model.getPhysicalGroups())
+        needed = {(dim, CELL_TAG): "cells (link)", (dim - 1, JOINT_TAG): "joint facets",
+                  (dim - 1, TIP_TAG): "tip facets"}
+        missing = [f"{what} {d}-D tag {tag}" for (d, tag), what in needed.items() if (d, tag) not in groups]
+        if missing:
+            raise ValueError(f"{name} lacks the physical groups {', '.join(missing)} (it has "
+                             f"{sorted(groups) or 'none'} as (dimension, tag)); see flexcreep.fem.mesh")
+        x = np.asarray(coords).reshape(-1, 3)[:, 0]
+        tol = 1e-6 * geometry.length
+        if abs(x.min()) > tol or abs(x.max() - geometry.length) > tol:
+            raise ValueError(f"{name} spans x = {x.min():g}..{x.max():g} m; the link (geometry.length = "
+                             f"{geometry.length:g}) has its joint at x = 0 and its tip at x = length")
+        return len(x)
+    finally:
+        gmsh.finalize()
 
 
 def _write_msh(geometry: LinkGeometry, spec: MeshSpec, path: Path) -> None:

@@ -9,8 +9,10 @@ is allowed.
 from __future__ import annotations
 
 import copy
+import difflib
 import keyword
 import math
+import re
 import tomllib
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -97,6 +99,13 @@ def parameter_names(v):
     return None if all(math.isfinite(x) for x in v.values()) else "finite numbers"
 
 
+def file_name(v):
+    """Names that become file names (BODY.xdmf, out/SCENE) stay inside the output folder."""
+    if re.fullmatch(r"[A-Za-z0-9_][A-Za-z0-9_.+-]{0,99}", v):
+        return None
+    return "1 to 100 letters, digits or _ . + -, not starting with . + - (it names files)"
+
+
 def nonzero_vector(v):
     if len(v) != 3 or not math.isfinite(sum(v)) or sum(x * x for x in v) == 0:
         return "3 finite components, not all zero"
@@ -104,7 +113,9 @@ def nonzero_vector(v):
 
 B = "bodies[]."
 FIELDS: tuple[Field, ...] = (
-    Field("name", "str", "Scene name, used in outputs and summary.json.", "scene", bad=(3,)),
+    Field("name", "str", "Scene name, used in outputs and summary.json (and the default output folder "
+          "`out/NAME`).", "scene", check=file_name, bad=(3, "../x", "a b"),
+          allowed="a file name: letters, digits, _ . + -"),
     Field("description", "str", "Free text.", ""),
     Field("gravity", "floats", "Gravity vector in the inertial frame (3 components).", [0.0, 0.0, 0.0],
           check=lambda v: None if len(v) == 3 and all(map(math.isfinite, v))
@@ -113,7 +124,8 @@ FIELDS: tuple[Field, ...] = (
     Field("parameters", "table", "Named numbers usable in motion expressions (e.g. `A = 2.0`).", {},
           check=parameter_names, bad=({"A": "x"},),
           allowed="finite numbers; names not `t` nor a function"),
-    Field(B + "name", "str", "Body name (outputs are named after it).", "link"),
+    Field(B + "name", "str", "Body name (outputs are named after it).", "link", check=file_name,
+          bad=("../x", ".hidden", "a/b", ""), allowed="a file name: letters, digits, _ . + -"),
     Field(B + "geometry.kind", "str", "`rectangle`: 2-D plane link; `box`: 3-D link.", "rectangle",
           choices=("rectangle", "box"), bad=("beam",)),
     Field(B + "geometry.length", "float", "Length along the body x axis (joint at x = 0).", REQUIRED,
@@ -321,6 +333,12 @@ FIELDS: tuple[Field, ...] = (
           10, check=in_range(1, 10**9), bad=(0,), allowed="1..10⁹"),
     Field("output.xdmf", "bool", "Write XDMF time series per body.", True, bad=("yes",)),
     Field("output.plots", "bool", "Write PNG plots of the probe series.", True, bad=(1,)),
+    Field("limits.max_steps", "int", "Refuse a dynamic phase of more time steps (t_end / dt) than this "
+          "before any work (the message gives the estimated wall time and memory); raise it to run a "
+          "longer one.", 10**6, check=in_range(1, 10**12), bad=(0,), allowed="1..10¹²"),
+    Field("limits.max_cells", "int", "Refuse a body whose mesh would have more cells than this "
+          "(estimated from mesh.divisions or mesh.size before meshing); raise it for a finer mesh.",
+          10**6, check=in_range(1, 10**12), bad=(0,), allowed="1..10¹²"),
 )
 FIELDS_BY_PATH = {f.path: f for f in FIELDS}
 
@@ -334,8 +352,14 @@ def load(path: str | Path | None = None, overrides: list[str] = ()) -> dict:
     path = Path(path) if path is not None else default_scene_path()
     if not path.exists():
         raise SceneError(f"scene file {str(path)!r} does not exist")
+    if path.is_dir():
+        raise SceneError(f"scene file {str(path)!r} is a folder; need a TOML file")
     try:
-        raw = tomllib.loads(path.read_text())
+        raw = tomllib.loads(path.read_text(encoding="utf-8"))
+    except UnicodeDecodeError:
+        raise SceneError(f"scene file {str(path)!r} is not text (not UTF-8); need a TOML file") from None
+    except OSError as err:
+        raise SceneError(f"scene file {str(path)!r} cannot be read: {err.strerror or err}") from None
     except tomllib.TOMLDecodeError as err:
         raise SceneError(f"{path}: not valid TOML: {err}") from None
     for item in overrides:
@@ -387,6 +411,9 @@ def validate(raw: dict, base: Path = Path(".")) -> dict:
     sim = scene["simulation"]
     if sim["dt"] > sim["t_end"]:
         raise SceneError(f"simulation.dt = {sim['dt']} is larger than simulation.t_end = {sim['t_end']}")
+    _check_steps(sim, scene["limits"]["max_steps"])
+    for i, body in enumerate(scene["bodies"]):
+        _check_mesh_size(body, f"bodies[{i}]", scene["limits"]["max_cells"])
     creeping = [b["creep"]["law"] != "none" for b in scene["bodies"]]
     if scene["creep_phase"]["duration"] > 0 and not any(creeping):
         raise SceneError(f"creep_phase.duration = {scene['creep_phase']['duration']} but no body has a "
@@ -419,6 +446,55 @@ def validate(raw: dict, base: Path = Path(".")) -> dict:
     return scene
 
 
+#: Rough costs for the estimates in the limits' messages: the default scene's loop cost per step
+#: and the memory of one probe row held until the run ends.
+SECONDS_PER_STEP, BYTES_PER_ROW = 1.5e-4, 500
+
+
+def _check_steps(sim: dict, max_steps: int) -> None:
+    """``dt`` divides ``t_end`` (the fixed-step loop ends exactly at t_end: we refuse rather
+    than shorten the last step, whose different size would change the integrator's
+    coefficients) and the step count is within ``limits.max_steps``."""
+    t_end, dt = sim["t_end"], sim["dt"]
+    steps = t_end / dt
+    n = max(1, round(steps))
+    if abs(steps - n) > 1e-9 * max(1.0, steps):  # rounding of t_end / dt, not a user's fraction
+        shorter = math.ceil(steps)
+        raise SceneError(f"simulation.dt = {dt} does not divide simulation.t_end = {t_end} ({steps:.6g} steps): "
+                         f"need a whole number of steps, e.g. dt = {t_end / shorter:.6g} ({shorter} steps)")
+    if n > max_steps:
+        raise SceneError(f"simulation.t_end / simulation.dt = {t_end} / {dt} = {n:.3g} steps exceeds "
+                         f"limits.max_steps = {max_steps}: about {n * SECONDS_PER_STEP / 3600:.3g} h of wall time "
+                         f"and {n * BYTES_PER_ROW / 1e9:.3g} GB of probe rows; raise limits.max_steps to run it")
+
+
+def _check_mesh_size(body: dict, where: str, max_cells: int) -> None:
+    """The cell count a mesh spec gives (structured: exact; by size: estimated), within
+    ``limits.max_cells``; and enough free degrees of freedom for ``modes.count``."""
+    mesh, g = body["mesh"], body["geometry"]
+    box = g["kind"] == "box"
+    if mesh["divisions"] is not None:
+        n = mesh["divisions"]
+        cells, spec = (6 if box else 2) * math.prod(n), f"{where}.mesh.divisions = {n}"
+        p = mesh["order"]
+        # clamped joint face (x = 0) removed: the free Lagrange nodes of the structured grid
+        free = (3 if box else 2) * p * n[0] * math.prod(p * k + 1 for k in n[1:])
+        count = body["modes"]["count"]
+        if count >= free:
+            raise SceneError(f"{where}.modes.count = {count} needs more degrees of freedom than {spec} with "
+                             f"mesh.order = {p} has ({free} free): ask for at most {free - 1} modes or refine "
+                             "the mesh")
+    elif mesh["size"] is not None:
+        h = mesh["size"]
+        extent = [max(1.0, x / h) for x in (g["length"], g["height"], *([g["thickness"]] if box else []))]
+        cells, spec = (6 if box else 2) * math.prod(extent), f"{where}.mesh.size = {h}"
+    else:
+        return
+    if cells > max_cells:
+        raise SceneError(f"{spec} gives about {cells:.3g} cells, more than limits.max_cells = {max_cells}: "
+                         "coarsen the mesh, or raise limits.max_cells to mesh it")
+
+
 def _validate_body(raw, index: int, base: Path, parameters: dict, horizon: float) -> dict:
     if not isinstance(raw, dict):
         raise SceneError(f"bodies[{index}]: expected a table, got {raw!r}")
@@ -436,8 +512,12 @@ def _validate_body(raw, index: int, base: Path, parameters: dict, horizon: float
                          f"{body['geometry']['kind']}")
     if mesh["file"] is not None:
         mesh["file"] = str((base / mesh["file"]).resolve())
-        if not Path(mesh["file"]).exists():
-            raise SceneError(f"{where}.mesh.file = {mesh['file']!r} does not exist")
+        from flexcreep.fem.mesh import LinkGeometry, check_msh
+
+        try:
+            check_msh(Path(mesh["file"]), LinkGeometry(**body["geometry"]), f"{where}.mesh.file")
+        except ValueError as err:
+            raise SceneError(str(err)) from None
     joint = body["joint"]
     if joint["angle"] is not None and joint["rate"] is not None:
         raise SceneError(f"{where}.joint: give at most one of 'angle' or 'rate' (neither: a free joint)")
@@ -651,7 +731,9 @@ def _validate_tree(raw: dict, prefix: str, label: str | None = None) -> dict:
             raise SceneError(f"{label}{key} = {flat[key]!r} is not allowed: need a table")
         if key not in known_keys:
             allowed = sorted(k for k in known_keys | known_sections if _section(k) == _section(key))
-            raise SceneError(f"{label}{key}: unknown field (allowed here: {', '.join(allowed)})")
+            close = difflib.get_close_matches(key, known_keys | known_sections, n=1)
+            hint = f"; did you mean {label}{close[0]}?" if close else ""
+            raise SceneError(f"{label}{key}: unknown field (allowed here: {', '.join(allowed)}){hint}")
     for f in fields:
         key = f.path[len(prefix):]
         value = flat.get(key, f.default)
