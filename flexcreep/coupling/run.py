@@ -258,11 +258,16 @@ def _run_link(plan: RunPlan, out: OutputFolder, comm: MPI.Comm, progress: bool, 
     return _finish(out, plan, summary, series, comm, f"{plan.name}: {n} modes, dt = {plan.dt:g} s")
 
 
+#: What a time step may raise when the numerics fail (the run then ends with status "failed").
+STEP_FAILURES = (RuntimeError, ArithmeticError, ValueError, np.linalg.LinAlgError)
+
+
 def _time_loop(plan, integrator, system, state, record, write, timer, progress, comm, advance=None):
     """Integrate to t_end, recording every step and writing every output.every steps; a
-    failure or an interruption (SIGINT, SIGTERM: io.interrupt) stops the loop between steps
-    and is returned as the exception (the last good state is kept). ``advance(state)``
-    updates what follows each accepted step (dynamic creep) before the step counts."""
+    failure (on any rank) or an interruption (SIGINT, SIGTERM) stops the loop between steps
+    on every rank (io.interrupt.requested) and is returned as the exception (the last good
+    state is kept). ``advance(state)`` updates what follows each accepted step (dynamic
+    creep) before the step counts."""
     n_steps = int(round(plan.t_end / plan.dt))
     steps_done, error = 0, None
     report_every = max(1, n_steps // 10)
@@ -272,12 +277,16 @@ def _time_loop(plan, integrator, system, state, record, write, timer, progress, 
             write(state)
         with timer.phase("time stepping"), interrupt.deferred():
             for i in range(1, n_steps + 1):
-                stop = interrupt.requested(comm)
+                failure = None
+                try:
+                    new = integrator.step(system, state)
+                    if advance is not None:
+                        advance(new)
+                except STEP_FAILURES as err:
+                    failure = err
+                stop = interrupt.requested(comm, failure)  # before any collective output
                 if stop is not None:
                     raise stop
-                new = integrator.step(system, state)
-                if advance is not None:
-                    advance(new)
                 state, steps_done = new, i
                 record(state)
                 if write and i % plan.output_every == 0:
@@ -286,7 +295,7 @@ def _time_loop(plan, integrator, system, state, record, write, timer, progress, 
                 if progress and comm.rank == 0 and i % report_every == 0:
                     print(f"[flexcreep] {plan.name}: t = {state.t:.4g} s ({100 * i // n_steps}%)",
                           file=sys.stderr, flush=True)
-    except (RuntimeError, ArithmeticError, ValueError, np.linalg.LinAlgError, Interrupted) as err:
+    except (*STEP_FAILURES, Interrupted) as err:
         error = err
     except KeyboardInterrupt:  # SIGINT where io.interrupt.install was not called (the Python API)
         error = Interrupted(signal.SIGINT)

@@ -126,7 +126,8 @@ def check_msh(path: Path, geometry: LinkGeometry, field: str) -> int:
         try:
             gmsh.merge(str(path))
         except Exception as err:  # gmsh raises a bare Exception with its parser's message
-            raise ValueError(f"{name} is not a Gmsh mesh: {err}") from None
+            said = "".join(c if c.isprintable() else f"\\x{ord(c):02x}" for c in str(err))  # binary files
+            raise ValueError(f"{name} is not a Gmsh mesh: {said}") from None
         _, coords, _ = gmsh.model.mesh.getNodes()
         dim = gmsh.model.getDimension()
         if len(coords) == 0 or dim < 1:

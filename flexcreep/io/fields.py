@@ -3,6 +3,8 @@ and the time steps of an XDMF time series."""
 
 from __future__ import annotations
 
+import contextlib
+import io
 from pathlib import Path
 
 import numpy as np
@@ -16,10 +18,13 @@ def read_point_field(path: str | Path, name: str, field: str = "temperature.file
     path = Path(path)
     if not path.exists():
         raise ValueError(f"{field} = {str(path)!r} does not exist")
+    said = io.StringIO()
     try:
-        mesh = meshio.read(path)
-    except Exception as err:  # meshio raises many kinds for unreadable files
-        raise ValueError(f"{field} = {str(path)!r} cannot be read by meshio: {err}") from None
+        with contextlib.redirect_stdout(said), contextlib.redirect_stderr(said):
+            mesh = meshio.read(path)
+    except (Exception, SystemExit) as err:  # meshio raises many kinds, and exits on some unreadable files
+        why = str(err) if not isinstance(err, SystemExit) else said.getvalue().strip() or "unknown format"
+        raise ValueError(f"{field} = {str(path)!r} cannot be read by meshio: {why}") from None
     if name not in mesh.point_data:
         raise ValueError(f"{field} = {str(path)!r} has no point data {name!r}; it has "
                          f"{sorted(mesh.point_data) or 'none'}")

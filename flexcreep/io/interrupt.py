@@ -1,9 +1,11 @@
-"""SIGINT and SIGTERM end a run cleanly: after its last complete step, with its outputs.
+"""SIGINT and SIGTERM, or a failure on one rank, end a run cleanly: after its last
+complete step, on every rank, with its outputs.
 
 :func:`install` (the command line calls it) makes both signals raise :class:`Interrupted`.
 Inside :func:`deferred` (the time loop) a signal only records the request, and the loop
 asks :func:`requested` once per step, so that it stops between steps, never inside an
-output write, and, on several ranks, at the same step on all of them.
+output write, and, on several ranks, at the same step on all of them; a step that failed
+on some ranks only is reported there too, so that no rank is left waiting for the others.
 """
 
 from __future__ import annotations
@@ -27,7 +29,12 @@ class Interrupted(BaseException):
         return 128 + self.signum  # the shell's convention: 130 for SIGINT, 143 for SIGTERM
 
 
+class RankFailed(RuntimeError):
+    """The step failed on another rank (the message names it and its error)."""
+
+
 _state = {"deferred": 0, "requested": None}
+_FAILED = 1 << 16  # above every signal number
 
 
 def _handler(signum, frame):
@@ -54,10 +61,18 @@ def deferred():
         _state["deferred"] -= 1
 
 
-def requested(comm: MPI.Comm = MPI.COMM_WORLD) -> Interrupted | None:
-    """The interruption any rank received (agreed over ``comm``: one small allreduce per
-    call on several ranks), or None."""
-    signum = _state["requested"] or 0
+def requested(comm: MPI.Comm = MPI.COMM_WORLD, failure: BaseException | None = None) -> BaseException | None:
+    """Why every rank must stop, or None: this rank's ``failure``, another rank's (as
+    RankFailed), or a signal any rank received. Collective on several ranks: one small
+    allreduce, and an allgather of the messages after a failure."""
+    code = (_state["requested"] or 0) + (_FAILED if failure is not None else 0)
     if comm.size > 1:
-        signum = comm.allreduce(signum, op=MPI.MAX)
-    return Interrupted(signum) if signum else None
+        code = comm.allreduce(code, op=MPI.MAX)
+        if code >= _FAILED:
+            messages = comm.allgather(None if failure is None else f"{type(failure).__name__}: {failure}")
+            if failure is None:
+                rank, message = next((r, m) for r, m in enumerate(messages) if m is not None)
+                return RankFailed(f"rank {rank} of {comm.size} failed: {message}")
+    if failure is not None:
+        return failure
+    return Interrupted(code) if code else None

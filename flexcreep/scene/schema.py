@@ -103,7 +103,7 @@ def file_name(v):
     """Names that become file names (BODY.xdmf, out/SCENE) stay inside the output folder."""
     if re.fullmatch(r"[A-Za-z0-9_][A-Za-z0-9_.+-]{0,99}", v):
         return None
-    return "1 to 100 letters, digits or _ . + -, not starting with . + - (it names files)"
+    return "a file name: 1 to 100 letters, digits or _ . + -, not starting with . + or -"
 
 
 def nonzero_vector(v):
