@@ -247,21 +247,25 @@ def wait_for_progress(out: Path, rows: int, process: subprocess.Popen, timeout=3
 
 
 def xdmf_times(path: Path) -> list[float]:
-    """Every output time of an XDMF series, each read in full (meshio: all fields finite)."""
-    import meshio
+    """The output times of a dolfinx XDMF series, every dataset of every time read in full from
+    the HDF5 file (h5py) and finite."""
+    import xml.etree.ElementTree as ET
 
-    times = []
-    with meshio.xdmf.TimeSeriesReader(path) as reader:
-        points, _ = reader.read_points_cells()
-        for k in range(reader.num_steps):
-            t, point_data, cell_data = reader.read_data(k)
-            for values in [*point_data.values(), *(v for block in cell_data.values() for v in block)]:
-                assert np.all(np.isfinite(values)) and len(values) > 0
-            times.append(t)
-    return times
+    import h5py
+
+    times = set()
+    with h5py.File(path.with_suffix(".h5"), "r") as h5:
+        for grid in ET.parse(path).getroot().iter("Grid"):
+            if grid.find("Time") is None:
+                continue
+            for item in grid.iter("DataItem"):
+                values = h5[item.text.strip().split(":")[1]][...]
+                assert values.size > 0 and np.all(np.isfinite(values))
+            times.add(float(grid.find("Time").get("Value")))
+    return sorted(times)
 
 
-LONG = [*SMALL, *s("simulation.t_end=5.0")]  # 50000 steps: a run that is still going when signalled
+LONG = [*SMALL, *s("simulation.t_end=5.0", "output.every=10")]  # 50000 steps: still going when signalled
 
 
 @pytest.mark.parametrize("name", ["SIGINT", "SIGTERM"])

@@ -8,14 +8,20 @@ shows the link swinging; with ``displacement`` (scaled up) its deformation. Both
 versions write exactly these (P1 vectors and DG0 scalars are the fields whose XDMF form
 0.5 and 0.9 agree on).
 
-The file is closed after every output time and reopened to append the next: HDF5 keeps
-an open file's metadata in memory, so a run killed with the file open would leave the
-whole series unreadable; closed, it is readable up to the last output time (the cost is
-measured in docs/reliability.md).
+A run killed at any moment leaves ``BODY.xdmf`` + ``BODY.h5`` readable up to the last
+output time (the cost is measured in docs/reliability.md):
+
+* the HDF5 file is closed after every output time and reopened to append the next (HDF5
+  keeps an open file's metadata in memory: killed open, the whole series is unreadable);
+* dolfinx rewrites its XML in place at every write, so it writes a hidden working copy
+  ``.BODY.part.xdmf`` (its data ``.BODY.part.h5``, of which ``BODY.h5`` is a hard link),
+  and after every output time rank 0 publishes it as ``BODY.xdmf``, replaced atomically
+  (io.atomic), naming ``BODY.h5``. Closing the writer removes the working names.
 """
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
@@ -24,6 +30,7 @@ from dolfinx.io import XDMFFile
 
 from flexcreep.fem import _compat
 from flexcreep.fem.body import FlexibleBody
+from flexcreep.io import atomic
 
 
 class BodyXDMF:
@@ -35,8 +42,13 @@ class BodyXDMF:
         self.body = body
         self.bridge = bridge
         self.path = Path(path)
-        with XDMFFile(body.comm, str(self.path), "w") as file:
+        self._work = self.path.with_name(f".{self.path.stem}.part.xdmf")  # dolfinx's XML and its .h5
+        with XDMFFile(body.comm, str(self._work), "w") as file:
             file.write_mesh(body.mesh)
+        if body.comm.rank == 0:
+            self.path.with_suffix(".h5").unlink(missing_ok=True)
+            os.link(self._work.with_suffix(".h5"), self.path.with_suffix(".h5"))
+            self._publish()
         V1 = _compat.vector_space(body.mesh, 1)
         d = body.dim
         self._u = fem.Function(body.V)
@@ -63,12 +75,23 @@ class BodyXDMF:
         for name, function in self._cell.items():
             function.x.array[self._cell_dofs] = self.bridge.cell_average(point_fields[name])
             function.x.scatter_forward()
-        with XDMFFile(self.body.comm, str(self.path), "a") as file:
+        with XDMFFile(self.body.comm, str(self._work), "a") as file:
             for function in (self._u1, self._r1, *self._cell.values()):
                 file.write_function(function, t)
+        if self.body.comm.rank == 0:
+            self._publish()
+
+    def _publish(self) -> None:
+        """``BODY.xdmf``: the working XML, naming ``BODY.h5`` (the same file by a hard link)."""
+        xml = self._work.read_text().replace(f">{self._work.with_suffix('.h5').name}:",
+                                             f">{self.path.with_suffix('.h5').name}:")
+        atomic.write_text(self.path, xml)
 
     def close(self) -> None:
-        """Nothing is held open between writes (kept so that callers need not know)."""
+        """Remove the working names (BODY.xdmf and BODY.h5 stay); nothing is held open."""
+        if self.body.comm.rank == 0:
+            self._work.unlink(missing_ok=True)
+            self._work.with_suffix(".h5").unlink(missing_ok=True)
 
     def __enter__(self):
         return self
