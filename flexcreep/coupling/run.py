@@ -260,6 +260,10 @@ def _run_link(plan: RunPlan, out: OutputFolder, comm: MPI.Comm, progress: bool, 
 
 #: What a time step may raise when the numerics fail (the run then ends with status "failed").
 STEP_FAILURES = (RuntimeError, ArithmeticError, ValueError, np.linalg.LinAlgError)
+#: On several ranks, how many steps at most between agreements on whether to stop. Each is an
+#: allreduce that makes the ranks wait for each other: on oversubscribed cores, one per step
+#: doubled the cost of a step of the default scene on 2 ranks.
+AGREE_EVERY = 200
 
 
 def _time_loop(plan, integrator, system, state, record, write, timer, progress, comm, advance=None):
@@ -280,16 +284,21 @@ def _time_loop(plan, integrator, system, state, record, write, timer, progress, 
                 failure = None
                 try:
                     new = integrator.step(system, state)
-                    if advance is not None:
-                        advance(new)
                 except STEP_FAILURES as err:
                     failure = err
-                stop = interrupt.requested(comm, failure)  # before any collective output
-                if stop is not None:
-                    raise stop
+                # Every rank stops at its next agreement if any rank failed or was signalled; one
+                # comes before each collective (the output, dynamic creep's update, the loop's end).
+                output = write is not None and i % plan.output_every == 0
+                if (failure is not None or comm.size == 1 or advance is not None or output or i % AGREE_EVERY == 0
+                        or i == n_steps):
+                    stop = interrupt.requested(comm, failure)
+                    if stop is not None:
+                        raise stop
+                if advance is not None:
+                    advance(new)
                 state, steps_done = new, i
                 record(state)
-                if write and i % plan.output_every == 0:
+                if output:
                     with timer.phase("output"):
                         write(state)
                 if progress and comm.rank == 0 and i % report_every == 0:
