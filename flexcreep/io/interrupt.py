@@ -46,6 +46,15 @@ def _handler(signum, frame):
 def install() -> None:
     """SIGINT and SIGTERM raise Interrupted (outside :func:`deferred`). System calls the signal
     interrupts are restarted: HDF5 fails a write that a signal interrupts."""
+    _set_handlers()
+    # gmsh's import sets SIGINT to the default (death), and every gmsh.finalize restores what
+    # the import found: imported now, it finds this handler, which is then set again.
+    import gmsh  # noqa: F401
+
+    _set_handlers()
+
+
+def _set_handlers() -> None:
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, _handler)
         signal.siginterrupt(signum, False)
