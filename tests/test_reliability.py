@@ -291,6 +291,23 @@ def test_a_signal_ends_the_run_cleanly(tmp_path, name):
     assert times[-1] <= summary["t_final"] and len(times) == summary["steps"] // 10 + 1
 
 
+def test_a_signal_before_the_time_loop_ends_the_run_cleanly(tmp_path):
+    """SIGINT as soon as the output folder is claimed (meshing and the eigenproblem of a
+    400 × 40 mesh follow; gmsh's own SIGINT handling must not kill the process): exit 130,
+    one message naming the signal, no traceback, summary.json status "interrupted"."""
+    out = tmp_path / "out"
+    process = start("run", *s("bodies.0.mesh.divisions=[400, 40]"), "--out", str(out), "--quiet")
+    while not (out / "summary.json").exists():
+        assert process.poll() is None
+        time.sleep(0.02)
+    process.send_signal(signal.SIGINT)
+    _, stderr = process.communicate(timeout=300)
+    assert process.returncode == 130, stderr[-2000:]
+    lines = messages(stderr)
+    assert len(lines) == 1 and "interrupted by SIGINT" in lines[0] and "Traceback" not in stderr
+    assert json.loads((out / "summary.json").read_text())["status"] == "interrupted"
+
+
 @pytest.mark.parametrize("seed", [1, 2, 3])
 def test_sigkill_leaves_readable_outputs_up_to_the_last_flush(tmp_path, seed):
     """SIGKILL at a random moment of the time loop (seeded): probes.csv parses, its rows are
