@@ -413,6 +413,7 @@ def validate(raw: dict, base: Path = Path(".")) -> dict:
         raise SceneError(f"simulation.dt = {sim['dt']} is larger than simulation.t_end = {sim['t_end']}")
     _check_steps(sim, scene["limits"]["max_steps"])
     for i, body in enumerate(scene["bodies"]):
+        _check_geometry(body["geometry"], f"bodies[{i}].geometry")
         _check_mesh_size(body, f"bodies[{i}]", scene["limits"]["max_cells"])
     creeping = [b["creep"]["law"] != "none" for b in scene["bodies"]]
     if scene["creep_phase"]["duration"] > 0 and not any(creeping):
@@ -466,6 +467,25 @@ def _check_steps(sim: dict, max_steps: int) -> None:
         raise SceneError(f"simulation.t_end / simulation.dt = {t_end} / {dt} = {n:.3g} steps exceeds "
                          f"limits.max_steps = {max_steps}: about {n * SECONDS_PER_STEP / 3600:.3g} h of wall time "
                          f"and {n * BYTES_PER_ROW / 1e9:.3g} GB of probe rows; raise limits.max_steps to run it")
+
+
+#: Bounds of a link that meshes well: gmsh's geometric tolerances are absolute (~1e-8 m built-in,
+#: ~1e-7 m OpenCASCADE), and cells of a very slender link degenerate.
+MIN_SIZE, MAX_ASPECT = 1e-6, 1e4
+
+
+def _check_geometry(g: dict, where: str) -> None:
+    """No dimension below MIN_SIZE; the meshed extents (a rectangle's length and height, a
+    box's three) at most MAX_ASPECT apart."""
+    sizes = {"length": g["length"], "height": g["height"], "thickness": g["thickness"]}
+    for key, value in sizes.items():
+        if value < MIN_SIZE:
+            raise SceneError(f"{where}.{key} = {value} is too small to mesh: need ≥ {MIN_SIZE} m")
+    meshed = sizes if g["kind"] == "box" else {k: sizes[k] for k in ("length", "height")}
+    big, small = max(meshed, key=meshed.get), min(meshed, key=meshed.get)
+    if meshed[big] > MAX_ASPECT * meshed[small]:
+        raise SceneError(f"{where}: {big} = {meshed[big]} is {meshed[big] / meshed[small]:.3g} times {small} = "
+                         f"{meshed[small]}; need at most {MAX_ASPECT:g} (the cells would degenerate)")
 
 
 def _check_mesh_size(body: dict, where: str, max_cells: int) -> None:
