@@ -62,15 +62,17 @@ def held_gravity_load(body, gravity, pose: float):
     return body.vector(body.gravity_form(rotation_z(pose).T @ g))
 
 
-def creep_phase(body, bridge, eigen, plan, phase, external, bcs=None, progress: bool = True) -> CreepResult:
+def creep_phase(body, bridge, eigen, plan, phase, external, bcs=None, progress: bool = True,
+                new_series=ProbeSeries) -> CreepResult:
     """Run the creep phase of one body under the assembled ``external`` load (clamped at the
-    joint unless ``bcs`` are given); raise CreepPhaseFailed (history kept) on failure."""
+    joint unless ``bcs`` are given); raise CreepPhaseFailed (history kept) on failure.
+    ``new_series(columns)`` makes the history (e.g. one an output folder writes as it goes)."""
     material = plan.model.material
     model = body.element_model
     state = CreepState(material, plan.creep_law, bridge.n_points, model, k=plan.creep_k,
                        name=f"{plan.name}.creep", modulus=bridge.modulus)
     statics = NodalStatics(body, bridge, bcs)
-    history = ProbeSeries([f"tip_u{c}" for c in "xyz"[: body.dim]] + ["p_max", "von_mises_max", "dt"])
+    history = new_series([f"tip_u{c}" for c in "xyz"[: body.dim]] + ["p_max", "von_mises_max", "dt"])
     comm = body.comm
 
     def solve(t0, t1):

@@ -12,6 +12,7 @@ import signal
 import sys
 import time
 from dataclasses import dataclass, field, replace
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -27,6 +28,7 @@ from flexcreep.fem.quadrature import QuadratureBridge
 from flexcreep.io import interrupt
 from flexcreep.io.interrupt import Interrupted
 from flexcreep.io.output import OutputFolder
+from flexcreep.io.probes import ProbeSeries
 from flexcreep.io.xdmf import BodyXDMF
 from flexcreep.materials.creep import CreepLaw
 from flexcreep.materials.thermal import TemperatureField
@@ -158,15 +160,13 @@ def _run_link(plan: RunPlan, out: OutputFolder, comm: MPI.Comm, progress: bool, 
         with timer.phase("creep phase"):
             thermal = Eigenstrains(QuadratureBridge(body), material, model, bplan.temperature, bplan.thermal_shock,
                                    alpha_table=bplan.model.alpha_table)
+            history = ProbeSeries if plan.creep_phase is None else partial(out.series, "creep.csv")  # flushed
             try:
                 external = held_gravity_load(body, plan.gravity, phase.pose)
-                creep = creep_phase(body, thermal.bridge, thermal, bplan, phase, external, progress=progress)
+                creep = creep_phase(body, thermal.bridge, thermal, bplan, phase, external, progress=progress,
+                                    new_series=history)
             except CreepPhaseFailed as err:
-                if comm.rank == 0:
-                    err.history.write_csv(out / "creep.csv")
                 raise RunFailed(f"{plan.name}: {err}; the creep history so far is in {out / 'creep.csv'}") from None
-        if plan.creep_phase is not None and comm.rank == 0:
-            creep.history.write_csv(out / "creep.csv")
     with timer.phase("assembly"):
         corrections = []
         if bplan.temperature is not None and bplan.thermal_correction:
