@@ -394,3 +394,30 @@ def test_rank_zero_work_failing_is_reported_by_every_rank(files, tmp_path):
     assert result.returncode == 2, result.stderr[-3000:]
     lines = messages(result.stderr)
     assert len(lines) == 1 and "is a file" in lines[0] and "Traceback" not in result.stderr
+
+
+@pytest.fixture
+def full_disk(tmp_path):
+    """A 300 kB tmpfs (root only): the outputs of the default scene do not fit."""
+    disk = tmp_path / "disk"
+    disk.mkdir()
+    if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=300k", "tmpfs", str(disk)], capture_output=True).returncode:
+        pytest.skip("cannot mount a tmpfs here (needs root)")
+    yield disk
+    subprocess.run(["umount", str(disk)], check=True)
+
+
+@pytest.mark.parametrize("ranks", [1, 2])
+def test_a_full_disk_ends_the_run_with_the_message(full_disk, ranks):
+    """The disk fills while the run writes (rank 0): one message with the error and the file,
+    exit non-zero, no traceback; on 2 ranks the other rank does not wait for ever (the run
+    ends: the subprocess timeout would fail the test)."""
+    if ranks > 1 and shutil.which("mpirun") is None:
+        pytest.skip("mpirun not installed")
+    cmd = [sys.executable, "-m", "flexcreep.cli", "run", *SMALL, "--out", str(full_disk / "out"), "--quiet"]
+    result = subprocess.run(["mpirun", "-n", "2", *cmd] if ranks > 1 else cmd, env=env(), capture_output=True,
+                            text=True, timeout=300)
+    assert result.returncode != 0
+    lines = messages(result.stderr)
+    assert len(lines) == 1 and "No space left on device" in lines[0], result.stderr[-3000:]
+    assert "Traceback" not in result.stderr

@@ -22,6 +22,8 @@ def replacing(path: str | Path):
     try:
         yield partial
         os.replace(partial, path)
+    except OSError as err:  # e.g. a full disk: name the file the user will miss
+        raise type(err)(err.errno, err.strerror, str(path)) from None
     finally:
         partial.unlink(missing_ok=True)
 
