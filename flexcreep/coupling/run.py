@@ -11,6 +11,7 @@ import resource
 import signal
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from functools import partial
 from pathlib import Path
@@ -33,6 +34,7 @@ from flexcreep.io.xdmf import BodyXDMF
 from flexcreep.materials.creep import CreepLaw
 from flexcreep.materials.thermal import TemperatureField
 from flexcreep.multibody.integrators import GeneralizedAlpha, State
+from flexcreep.multibody.loads import AppliedLoad, load_work, modal_damping, rayleigh_damping
 from flexcreep.multibody.motion import PrescribedAngle
 from flexcreep.multibody.system import SwingingLink
 from flexcreep.multibody.tree import FreeSlide, Joint, Tree, TreeBody, spinning_eigenvalues
@@ -65,6 +67,22 @@ class BodyPlan:
     initial_slide_rate: float = 0.0  # [m/s]
     joint_axis: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, 1.0]))  # revolute axis
     correction_states: tuple[str, ...] = ()  # unit load states whose static responses join the basis
+    attach: str | int | list = "tip"  # where on the parent the joint sits (FlexibleBody.load_site)
+    damping: tuple[str, list[float]] | None = None  # ("ratio", [ζ, ...]) or ("rayleigh", [α, β])
+    loads: list[LoadPlan] = field(default_factory=list)
+    load_corrections: bool = False  # the static responses to unit loads at the loads' sites join the basis
+    facet_groups: dict = field(default_factory=dict)  # facet group -> the field naming it (checked on meshing)
+
+
+@dataclass
+class LoadPlan:
+    """An applied load before its site exists (multibody.loads.AppliedLoad)."""
+
+    at: str | int | list  # FlexibleBody.load_site
+    force: Callable[[float], np.ndarray] | None
+    moment: Callable[[float], np.ndarray] | None
+    inertial: bool
+    name: str  # the scene field, e.g. bodies[0].loads[1]
 
 
 @dataclass
@@ -130,6 +148,8 @@ def build_body(plan: BodyPlan, comm: MPI.Comm, timer: Timer) -> FlexibleBody:
         mesh = link_mesh(plan.geometry, plan.mesh, comm)
     with timer.phase("assembly"):
         body = FlexibleBody(mesh, plan.model, plan.name)
+        for group, name in plan.facet_groups.items():  # before the eigenproblem
+            body.facet_measure(group, name)
     with timer.phase("eigenproblem"):
         body.compute_modes(plan.n_modes)
     return body
@@ -357,22 +377,40 @@ def build_tree_bodies(plan: RunPlan, comm: MPI.Comm, timer: Timer):
     for bplan in plan.bodies:
         body = build_body(bplan, comm, timer)
         with timer.phase("assembly"):
-            if bplan.correction_states:
-                body.add_static_corrections([body.unit_load_form(s) for s in bplan.correction_states])
+            corrections = [body.unit_load_form(s) for s in bplan.correction_states]
+            for load in bplan.loads if bplan.load_corrections else ():
+                if not isinstance(load.at, list):  # a point has no finite-element load of its own
+                    forces, moments = body.region_unit_loads(load.at, load.name)
+                    corrections += [*(forces if load.force is not None else []),
+                                    *(moments if load.moment is not None else [])]
+            if corrections:
+                body.add_static_corrections(corrections)
             red = body.reduce(bplan.n_modes, bplan.stiffening_states)
+            loads = [AppliedLoad(body.load_site(load.at, f"{load.name}.at"), load.force, load.moment, load.inertial,
+                                 load.name) for load in bplan.loads]
         fe.append(body)
         reduced.append(red)
         joint = (Joint(prescribed=bplan.motion, axis=bplan.joint_axis) if bplan.motion is not None
                  else replace(bplan.free_joint, axis=bplan.joint_axis))
         if bplan.slide is not None:
             joint.slide, joint.slide_axis = bplan.slide, bplan.slide_axis
+        damping = None
+        if bplan.damping is not None:
+            kind, values = bplan.damping
+            damping = modal_damping(red, values) if kind == "ratio" else rayleigh_damping(red, *values)
         if bplan.parent < 0:
-            tree_bodies.append(TreeBody(red, joint))
-        else:
+            tree_bodies.append(TreeBody(red, joint, damping=damping, loads=loads))
+        elif bplan.attach == "tip":
             parent, geometry = reduced[bplan.parent], plan.bodies[bplan.parent].geometry
             tree_bodies.append(TreeBody(red, joint, parent=bplan.parent, attach=np.array([geometry.length, 0, 0]),
                                         attach_displacement=parent.probes["tip"],
-                                        attach_rotation=parent.probes["tip_rotation"]))
+                                        attach_rotation=parent.probes["tip_rotation"], damping=damping, loads=loads))
+        else:
+            with timer.phase("assembly"):
+                site = fe[bplan.parent].load_site(bplan.attach, f"{bplan.name}.attach")
+            tree_bodies.append(TreeBody(red, joint, parent=bplan.parent, attach=site.point,
+                                        attach_displacement=site.displacement, attach_rotation=site.rotation,
+                                        damping=damping, loads=loads))
     return fe, reduced, tree_bodies
 
 
@@ -396,7 +434,22 @@ def _run_tree(plan: RunPlan, out: OutputFolder, comm: MPI.Comm, progress: bool, 
                for c in [*probe_columns(tip)[:tip], "angle", *(["slide"] if slide else []), "joint_torque",
                          *(f"joint_F{a}" for a in "xyz"[:d])]]
     energies = ("kinetic", "strain", "gravity", "springs")
-    series = out.series("probes.csv", columns + [f"energy_{e}" for e in energies] + ["energy_total"])
+    damped, loaded = sorted(tree.damping), tree.loaded  # energy dissipated, work of the applied loads
+    series = out.series("probes.csv", columns + [f"energy_{e}" for e in energies] + ["energy_total"]
+                        + [f"{names[j]}_energy_damping" for j in damped] + [f"{names[j]}_load_work" for j in loaded])
+    work = np.zeros(len(damped) + len(loaded))
+    last = []  # q, the damping forces and the load states of the last recorded step
+
+    def accumulate(s: State, kin) -> np.ndarray:
+        """Dissipated energy, ½(F_n + F_n+1)·(q_n+1 − q_n) per step (exactly what the
+        trapezoidal rule, ρ∞ = 1, takes out of a linear system), and the loads' work (load_work)."""
+        damping, loads = tree.damping_forces(s.v), tree.load_states(s.t, s.q, s.v, kin)
+        if last:
+            q, damping_before, loads_before = last
+            work[: len(damped)] += [0.5 * (damping[j] + damping_before[j]) @ (s.q - q) for j in damped]
+            work[len(damped):] += [load_work(loads_before[j], loads[j]) for j in loaded]
+        last[:] = s.q, damping, loads
+        return work
 
     def record(s: State):
         kin = tree.kinematics(s.t, s.q, s.v)
@@ -409,7 +462,8 @@ def _run_tree(plan: RunPlan, out: OutputFolder, comm: MPI.Comm, progress: bool, 
             force, moment = reactions[j]
             values += [tree_body.joint.axis @ moment, *force[:d]]
         energy = tree.energies(s.t, s.q, s.v, kin)
-        series.record(s.t, values + [energy[e] for e in energies] + [sum(energy.values())])
+        extra = accumulate(s, kin).tolist() if work.size else []
+        series.record(s.t, values + [energy[e] for e in energies] + [sum(energy.values())] + extra)
 
     writers = []
     if plan.xdmf:

@@ -20,9 +20,11 @@ from petsc4py import PETSc
 from slepc4py import SLEPc
 
 from flexcreep.fem import _compat
-from flexcreep.fem.mesh import JOINT_TAG, TIP_TAG, LinkGeometry, LinkMesh
+from flexcreep.fem.mesh import FACET_NAMES, JOINT_TAG, TIP_TAG, LinkGeometry, LinkMesh
 from flexcreep.materials.elastic import IsotropicElastic
+from flexcreep.materials.tensors import THREE_D, StressLayout, stress_layout
 from flexcreep.materials.thermal import PropertyTable, thermal_strain
+from flexcreep.multibody.loads import LoadSite
 from flexcreep.multibody.reduced_body import ReducedBody
 from flexcreep.multibody.stiffening import TIP_LOADS, UNIT_LOADS
 
@@ -51,7 +53,7 @@ class FlexibleBody:
         self.dim = self.mesh.geometry.dim
         self.V = _compat.vector_space(self.mesh, model.degree)
         _compat.facet_integral_entities(self.mesh)
-        facets = link.facet_tags
+        facets = self.facet_tags = link.facet_tags
         joint_dofs = fem.locate_dofs_topological(self.V, self.dim - 1, facets.find(JOINT_TAG))
         zero = np.zeros(self.dim, dtype=PETSc.ScalarType)
         self.bcs = [fem.dirichletbc(zero, joint_dofs, self.V)]
@@ -89,10 +91,16 @@ class FlexibleBody:
     def strain(self, u):
         return ufl.sym(ufl.grad(u))
 
+    def small_rotation(self, u):
+        """½ curl u, the small rotation vector of a displacement (3 components; about z in 2-D)."""
+        if self.dim == 3:
+            return 0.5 * ufl.curl(u)
+        return ufl.as_vector([0, 0, 0.5 * (u[1].dx(0) - u[0].dx(1))])
+
     @property
-    def element_model(self) -> str:
-        """"3d", or the 2-D stress state ("plane_stress"/"plane_strain")."""
-        return "3d" if self.dim == 3 else self.model.stress_state
+    def element_model(self) -> StressLayout:
+        """The StressLayout of the elements: 3-D, or the 2-D stress state of the model."""
+        return THREE_D if self.dim == 3 else stress_layout(self.model.stress_state, "stress_state")
 
     def stress_of_strain(self, eps):
         material = self.model.material
@@ -107,7 +115,7 @@ class FlexibleBody:
         """σ* = D ε* of an isotropic normal eigenstrain ε* = strain·I (UFL scalar), e.g. the
         thermal strain: the stress a full constraint would carry; its load ∫ σ* : ε(v) is the
         paper's f_T (Eq. 12). Plane strain folds the out-of-plane part in: (1 + ν) strain."""
-        factor = 1.0 + self.model.material.nu if self.element_model == "plane_strain" else 1.0
+        factor = self.element_model.normal_factor(self.model.material.nu)
         return self.stress_of_strain(factor * strain * ufl.Identity(self.dim))
 
     def thermal_stress(self, delta_T):
@@ -408,16 +416,89 @@ class FlexibleBody:
         for a in range(d):
             tip[a] = self.project(self.vector(self.tip_average_form(a)))
         rotation = np.zeros((3, n))  # tip-face mean of the small rotation ½ curl u
-        curl = ufl.curl(v) if d == 3 else ufl.as_vector([0, 0, v[1].dx(0) - v[0].dx(1)])
         for a in range(3):
             if d == 3 or a == 2:
-                rotation[a] = self.project(self.vector(0.5 * curl[a] / self.tip_area * self.ds_tip))
+                rotation[a] = self.project(self.vector(self.small_rotation(v)[a] / self.tip_area * self.ds_tip))
         return ReducedBody(
             name=self.name, mass=mass, S=S, J=J, C=C, D=D, E=E, K=Kr, omegas=self.omegas.copy(),
             n_corrections=len(self._modes) - self.n_eigen,
             probes={"tip": tip, "tip_rotation": rotation},
             K_sigma=self.geometric_stiffnesses(stiffening_states),
         )
+
+    def load_site(self, where, name: str) -> LoadSite:
+        """Where a load acts or a child attaches (multibody.loads), for the current basis: ``"body"``
+        (the whole volume: centroid, volume means of Φ and ½ curl Φ), a facet group by name
+        (``"tip"``, ``"joint"``) or tag number (centroid, facet means), or a point [x, y, z] of
+        the body frame (Φ and ½ curl Φ there, averaged over the cells that hold it). ``name``:
+        the scene field, for errors."""
+        if isinstance(where, list):
+            return self._point_site(np.asarray(where, dtype=float), name)
+        measure, size, forces, moments = self._region(where, name)
+        n = len(self._modes)
+        point, displacement, turn = np.zeros(3), np.zeros((3, n)), np.zeros((3, n))
+        for a, form in enumerate(forces):
+            point[a] = self._scalar(self.X[a] * measure) / size
+            displacement[a] = self.project(self.vector(form))
+        for a, form in zip([0, 1, 2] if self.dim == 3 else [2], moments):
+            turn[a] = self.project(self.vector(form))
+        return LoadSite(point, displacement, turn)
+
+    def region_unit_loads(self, where, name: str) -> tuple[list, list]:
+        """Linear forms of a unit force per component spread uniformly over ``"body"`` or a
+        facet group (∫ v_a dV / V, or over the facets), and of a unit moment per component
+        spread as a uniform couple density (∫ (½ curl v)_a / V; about z only in 2-D): their
+        projections on the modes are the site's mean maps (load_site), their static responses
+        the correction vectors of `modes.corrections = ["loads"]`."""
+        return self._region(where, name)[2:]
+
+    def _region(self, where, name: str):
+        """(measure, its size, unit force forms, unit moment forms) of region_unit_loads."""
+        measure = self.dx if where == "body" else self.facet_measure(where, name)
+        size = self._scalar(fem.Constant(self.mesh, 1.0) * measure)
+        v = ufl.TestFunction(self.V)
+        rotation = self.small_rotation(v)
+        forces = [v[a] / size * measure for a in range(self.dim)]
+        moments = [rotation[a] / size * measure for a in ([0, 1, 2] if self.dim == 3 else [2])]
+        return measure, size, forces, moments
+
+    def facet_measure(self, group, name: str):
+        """The ds measure of a facet group (name or tag number); a ValueError naming the field
+        ``name`` if the mesh tags no facet with it."""
+        tag = FACET_NAMES.get(group, group)
+        if not isinstance(tag, int):
+            raise ValueError(f"{name} = {group!r} is not allowed: need 'body', a facet group "
+                             f"({', '.join(FACET_NAMES)} or a tag number) or a point [x, y, z]")
+        ds = ufl.Measure("ds", domain=self.mesh, subdomain_data=self.facet_tags)(tag)
+        if not self._scalar(fem.Constant(self.mesh, 1.0) * ds) > 0:
+            raise ValueError(f"{name} = {group!r}: body {self.name!r}'s mesh has no facets tagged {tag}")
+        return ds
+
+    def _point_site(self, X: np.ndarray, name: str) -> LoadSite:
+        """Φ and ½ curl Φ (interpolated exactly into discontinuous Lagrange of one degree
+        less) at X, averaged over the owned cells that contain it on every rank (so 2 ranks
+        give the serial value where X lies on a cell boundary)."""
+        cells = _compat.owned_cells_at(self.mesh, X)
+        found = self.comm.allreduce(len(cells), op=MPI.SUM)
+        if found == 0:
+            raise ValueError(f"{name} = {X.tolist()} is not a point of body {self.name!r} (outside its mesh)")
+        n, d = len(self._modes), self.dim
+        displacement, turn = np.zeros((3, n)), np.zeros((3, n))
+        mode = fem.Function(self.V)
+        rows = [0, 1, 2] if d == 3 else [2]
+        w = fem.Function(_compat.discontinuous_space(self.mesh, self.model.degree - 1, len(rows)))
+        rotation = self.small_rotation(mode)
+        expr = rotation if d == 3 else rotation[2]
+        points = np.tile(X, (len(cells), 1))
+        for k, phi in enumerate(self._modes):
+            mode.x.array[:] = phi.x.array
+            _compat.interpolate_expression(w, expr)
+            if len(cells):
+                displacement[:d, k] = mode.eval(points, cells).reshape(len(cells), d).sum(axis=0)
+                turn[rows, k] = w.eval(points, cells).reshape(len(cells), len(rows)).sum(axis=0)
+        displacement = self.comm.allreduce(displacement, op=MPI.SUM) / found
+        turn = self.comm.allreduce(turn, op=MPI.SUM) / found
+        return LoadSite(X.copy(), displacement, turn)
 
     def displacement(self, eta: np.ndarray, out: fem.Function) -> fem.Function:
         """u = Φ η written into ``out`` (a Function on self.V)."""

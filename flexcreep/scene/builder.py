@@ -5,12 +5,12 @@ from __future__ import annotations
 import numpy as np
 import sympy
 
-from flexcreep.coupling.run import BodyPlan, CreepPhasePlan, RunPlan
+from flexcreep.coupling.run import BodyPlan, CreepPhasePlan, LoadPlan, RunPlan
 from flexcreep.fem.body import BodyModel
 from flexcreep.fem.mesh import LinkGeometry, MeshSpec
 from flexcreep.materials.creep import law_from_fields
 from flexcreep.materials.elastic import IsotropicElastic
-from flexcreep.multibody.motion import PrescribedAngle, parse_time_expression
+from flexcreep.multibody.motion import PrescribedAngle, time_function
 from flexcreep.multibody.stiffening import revolute_z_states, tip_load_states, tree_states
 from flexcreep.multibody.tree import FreeSlide, Joint
 from flexcreep.scene.schema import is_tree, property_tables, temperature_field
@@ -21,6 +21,10 @@ def build(scene: dict) -> RunPlan:
     names = [b["name"] for b in scene["bodies"]]
     bodies = [_body(b, i, scene["parameters"], gravity, names) for i, b in enumerate(scene["bodies"])]
     tree = is_tree(scene)
+    for i, plan in enumerate(bodies):  # the facet groups each mesh must tag: its loads', its children's
+        sites = [(load.at, f"{load.name}.at") for load in plan.loads]
+        sites += [(child.attach, f"{child.name}.attach") for child in bodies if child.parent == i]
+        plan.facet_groups = {at: name for at, name in sites if isinstance(at, (str, int)) and at != "body"}
     for i, (plan, b) in enumerate(zip(bodies, scene["bodies"])):
         if plan.geometric_stiffening:
             plan.stiffening_states = (tree_stiffening_states(bodies, i, gravity) if tree
@@ -88,7 +92,30 @@ def _body(b: dict, index: int, parameters: dict, gravity: np.ndarray, names: lis
                     joint_axis=np.array(joint["axis"], dtype=float),
                     initial_angle=joint["angle0"], initial_rate=joint["rate0"],
                     initial_slide=joint["slide0"], initial_slide_rate=joint["slide_rate0"],
-                    correction_states=correction_states(b["modes"]["corrections"], geometry.dim))
+                    correction_states=correction_states(b["modes"]["corrections"], geometry.dim),
+                    load_corrections="loads" in b["modes"]["corrections"],
+                    attach=b["attach"], damping=_damping(b["damping"]),
+                    loads=[_load(load, parameters, f"bodies[{index}].loads[{k}]") for k, load in enumerate(b["loads"])])
+
+
+def _damping(d: dict) -> tuple[str, list[float]] | None:
+    for kind in ("ratio", "rayleigh"):
+        if d[kind] is not None:
+            return kind, d[kind]
+    return None
+
+
+def _load(load: dict, parameters: dict, field: str) -> LoadPlan:
+    return LoadPlan(load["at"], _vector_function(load["force"], parameters, f"{field}.force"),
+                    _vector_function(load["moment"], parameters, f"{field}.moment"), load["frame"] == "inertial", field)
+
+
+def _vector_function(texts: list[str] | None, parameters: dict, field: str):
+    """A compiled function of t returning the 3 components of an expression list (None if not given)."""
+    if texts is None:
+        return None
+    components = [_time_function(text, parameters, f"{field}[{c}]") for c, text in enumerate(texts)]
+    return lambda t: np.array([f(t) for f in components], dtype=float)
 
 
 def _free_joint(joint: dict, parameters: dict, index: int) -> Joint:
@@ -109,10 +136,7 @@ def _slide(joint: dict, parameters: dict, index: int) -> PrescribedAngle | FreeS
 
 def _time_function(text: str | None, parameters: dict, field: str):
     """A compiled function of t for an expression field (None if not given)."""
-    if text is None:
-        return None
-    expr = parse_time_expression(text, parameters, field)
-    return sympy.lambdify(sympy.Symbol("t", real=True), expr, modules="math")
+    return None if text is None else time_function(text, parameters, field)
 
 
 def stiffening_states(b: dict, motion: PrescribedAngle, gravity: np.ndarray) -> tuple[str, ...]:
@@ -148,7 +172,7 @@ def tree_stiffening_states(bodies: list[BodyPlan], index: int, gravity: np.ndarr
 def correction_states(names: list[str], dim: int) -> tuple[str, ...]:
     """Unit load states whose static responses ``modes.corrections`` adds to the basis."""
     states = {"attachment": tip_load_states(dim), "gravity": ["a_" + "xyz"[c] for c in range(dim)],
-              "inertial": ["omega_z2", "alpha_z"]}
+              "inertial": ["omega_z2", "alpha_z"], "loads": []}  # those of the loads' sites: load_corrections
     return tuple(s for name in names for s in states[name])
 
 
@@ -190,8 +214,16 @@ def active_terms(bodies: list[BodyPlan], gravity: np.ndarray) -> dict[str, str]:
                                                         f"dynamic-creep k = {b.creep_k}{during}")
         if b.stiffening_states:
             terms["geometric stiffening K_σ"] = f"unit states {', '.join(b.stiffening_states)} on {b.name!r}"
-        if b.correction_states:
-            terms["static correction modes"] = f"unit loads {', '.join(b.correction_states)} on {b.name!r}"
+        if b.correction_states or b.load_corrections:
+            names = [*b.correction_states, *(["the applied loads' sites"] if b.load_corrections else [])]
+            terms["static correction modes"] = f"unit loads {', '.join(names)} on {b.name!r}"
+
+    per_term = {"structural damping C_s (Eq. 78)": {b.name: b.damping for b in bodies if b.damping},
+                "applied loads (Eqs. 80-83)": {b.name: len(b.loads) for b in bodies if b.loads},
+                "attachment off the tip-face centre": {b.name: b.attach for b in bodies if b.attach != "tip"}}
+    for term, per_body in per_term.items():
+        if per_body:
+            terms[term] = "; ".join(f"{name!r}: {what}" for name, what in per_body.items())
     if np.any(gravity != 0):
         terms["gravity"] = f"g = {gravity.tolist()} m/s²"
     return terms

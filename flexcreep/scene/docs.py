@@ -10,8 +10,10 @@ from __future__ import annotations
 
 import sys
 
-from flexcreep.multibody.motion import ALLOWED_FUNCTIONS
+from flexcreep.expressions import CONSTANTS, FUNCTIONS, MAX_EXPONENT, MAX_LENGTH
 from flexcreep.scene import schema
+
+ALLOWED_FUNCTIONS = (*FUNCTIONS, *CONSTANTS)
 
 _KINDS = {
     "float": "float",
@@ -23,13 +25,16 @@ _KINDS = {
     "strs": "array of strings",
     "table": "table of floats",
     "pairs": "array of [x, y] rows",
+    "site": "string, integer or [x, y, z]",
+    "exprs": "array of 3 strings or floats",
+    "tables": "array of tables",
 }
 
 # Where each TOML table is introduced, keyed by its FIELDS section ("" is the top level).
 _TABLE_INTRO = {
     "": "Keys at the top of the file, before any `[table]` header.",
     "parameters": "Named numbers, one `NAME = value` per line, that `joint.angle` and "
-    "`joint.rate` may use by name (see [Motion expressions](#motion-expressions)). "
+    "`joint.rate` may use by name (see [Expressions](#expressions)). "
     "The table itself is the field:",
     "bodies[]": "One `[[bodies]]` entry per flexible link (exactly one in this version). "
     "Keys directly under `[[bodies]]`:",
@@ -42,6 +47,15 @@ _TABLE_INTRO = {
     "bodies[].modes": "The modal reduction of the link's elastic deformation.",
     "bodies[].joint": "The joint between the link and the ground, and its prescribed motion. "
     "Give exactly one of `angle` and `rate`.",
+    "bodies[].damping": "Structural damping of the body's elastic deformation (the paper's [C_s], "
+    "Eq. 78), on its modal rates: give `ratio` or `rayleigh`. The energy it dissipates is the probe "
+    "`<body>_energy_damping`.",
+    "bodies[].loads[]": "Each `[[bodies.loads]]` table (after its `[[bodies]]`) is one applied load, "
+    "a resultant force and moment with the generalized forces of the paper's Eqs. 80–83. On a "
+    "facet group the force is spread as the uniform traction force/area and the moment as a "
+    "uniform surface moment density; `at = \"body\"` spreads the force as a uniform body force "
+    "force/volume. The work the loads of a body do is the probe `<body>_load_work`. Example: "
+    "`[[bodies.loads]]` then `at = \"tip\"`, `force = [0.0, \"-50*sin(3*t)\", 0.0]`.",
     "simulation": "Time integration.",
     "output": "What a run writes besides `summary.json` and the probe series.",
 }
@@ -62,6 +76,8 @@ def _header(table: str) -> str:
         return "Top level"
     if table == "bodies[]":
         return "`[[bodies]]`"
+    if table.endswith("[]"):
+        return f"`[[{table[:-2].replace('bodies[]', 'bodies')}]]`"
     return f"`[{table.replace('bodies[]', 'bodies')}]`"
 
 
@@ -179,14 +195,25 @@ def _intro() -> list[str]:
         "- `simulation.dt` must not be larger than `simulation.t_end`.",
         "- `[[bodies]]` must hold exactly one body.",
         "",
-        "## Motion expressions",
+        "## Expressions",
         "",
-        "`joint.angle` θ(t) [rad] and `joint.rate` θ̇(t) [rad/s] are strings holding an "
-        "expression of the time `t` [s]. They may use numbers, `+ - * / **` and parentheses, "
-        "the names defined in `[parameters]`, and the functions and constants "
-        f"{funcs}. Use no other names: an unknown name is an error (a few of sympy's own "
-        "names, such as `E` and `I`, are currently read as sympy's constants instead of being "
-        "rejected; do not rely on them). The expression is handled symbolically (sympy): "
+        "Every expression field (`joint.angle`, `joint.rate`, `joint.torque`, "
+        "`joint.translation`, `joint.slide_force`: functions of the time `t` [s]; "
+        "`temperature.expression`: of `x`, `y`, `z` [m] and `t`; `creep.expression`: of "
+        "`sigma`, `p`, `t`, `T`) is read by one parser (`flexcreep/expressions.py`) that "
+        "accepts only numbers, `+ - * / **` (`^` is read as `**`), unary signs and "
+        "parentheses, the field's variables, the names defined in `[parameters]` (or the "
+        f"creep law's own `parameters`), and the functions and constants {funcs}; inside "
+        "`Piecewise((value, condition), ..., (value, True))` the conditions are comparisons "
+        "`< <= > >=` joined by `and`/`or`. Anything else (other names, attributes, "
+        "subscripts, strings, keyword arguments, lambdas) is an error naming the field, found "
+        "when the scene is validated: a scene file cannot run code. An expression is at most "
+        f"{MAX_LENGTH} characters and a number may be raised to a power of at most ±{MAX_EXPONENT}. "
+        "A value off its domain during a run (`log` of 0, `sqrt` of a negative number, an "
+        "overflow) stops the run at that time with status `failed`, naming the field; "
+        "everything up to the last good step is written.",
+        "",
+        "`joint.angle` θ(t) [rad] and `joint.rate` θ̇(t) [rad/s] are handled symbolically (sympy): "
         "from `angle`, θ̇ and θ̈ are derived exactly; from `rate`, θ is its closed-form "
         "integral from θ(0) = `angle0` (a rate without a closed-form integral is an error: "
         "give `angle` instead). θ, θ̇ and θ̈ must be finite at t = 0. Parameter names must be "
@@ -209,7 +236,7 @@ def generate() -> str:
     lines = _intro()
     lines += ["## Fields", ""]
     tables: dict[str, list[schema.Field]] = {}
-    for f in schema.FIELDS:
+    for f in schema.FIELDS + schema.LOAD_FIELDS:
         tables.setdefault(_table_of(f), []).append(f)
     for table, fields in tables.items():
         lines += [f"### {_header(table)}", ""]
