@@ -132,7 +132,7 @@ def files(tmp_path_factory) -> Path:
     the 1 m paper link mesh (no point data), an unreadable .vtu."""
     import gmsh
 
-    from flexcreep.fem.mesh import LinkGeometry, MeshSpec, _write_msh
+    from flexcreep.fem.mesh import LinkGeometry, MeshSpec, _box, _write_msh
 
     d = tmp_path_factory.mktemp("bad-files")
     (d / "empty.msh").write_text("")
@@ -141,7 +141,8 @@ def files(tmp_path_factory) -> Path:
     (d / "folder.msh").mkdir()
     (d / "garbage.vtu").write_text("not a vtu file\n")
     shutil.copy(ROOT / "meshes" / "paper_link.msh", d / "paper_link.msh")
-    _write_msh(LinkGeometry("box", 1.0, 0.1, 0.05), MeshSpec(divisions=(4, 1, 1)), d / "box.msh")
+    _write_msh(lambda gmsh: _box(gmsh, LinkGeometry("box", 1.0, 0.1, 0.05), MeshSpec(divisions=(4, 1, 1))), 3,
+               d / "box.msh")
     gmsh.initialize()
     gmsh.option.setNumber("General.Terminal", 0)
     gmsh.model.occ.addRectangle(0, -0.05, 0, 1.0, 0.1)
@@ -205,13 +206,13 @@ def test_a_rerun_replaces_the_earlier_runs_files_only(tmp_path):
     out = tmp_path / "out"
     assert flexcreep("run", *SMALL, *s("bodies.0.name=old", "simulation.t_end=0.01"), "--out", str(out),
                      "--quiet").returncode == 0
-    assert {p.name for p in out.iterdir()} == {"summary.json", "probes.csv", "old.xdmf", "old.h5"}
+    assert {p.name for p in out.iterdir()} == {"summary.json", "probes.csv", "old.xdmf", "old.0.h5", "old.1.h5"}
     (out / "notes.txt").write_text("mine")
     result = flexcreep("run", *SMALL, *s("bodies.0.joint.rate=", "bodies.0.joint.angle=sqrt(0.002 - t)"),
                        "--out", str(out), "--quiet")
     assert result.returncode == 1 and "Traceback" not in result.stderr
     assert "math domain error" in messages(result.stderr)[0]
-    assert {p.name for p in out.iterdir()} == {"summary.json", "probes.csv", "link.xdmf", "link.h5", "notes.txt"}
+    assert {p.name for p in out.iterdir()} == {"summary.json", "probes.csv", "link.xdmf", "link.0.h5", "notes.txt"}
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "failed" and "math domain error" in summary["error"]
     _, data = read_csv(out / "probes.csv")
@@ -250,20 +251,20 @@ def wait_for_progress(out: Path, rows: int, process: subprocess.Popen, timeout=3
 
 
 def xdmf_times(path: Path) -> list[float]:
-    """The output times of a dolfinx XDMF series, every dataset of every time read in full from
-    the HDF5 file (h5py) and finite."""
+    """The output times of an XDMF series, every dataset (mesh and fields) of every time read
+    in full from the HDF5 file its DataItem names (h5py) and finite."""
     import xml.etree.ElementTree as ET
 
     import h5py
 
     times = set()
-    with h5py.File(path.with_suffix(".h5"), "r") as h5:
-        for grid in ET.parse(path).getroot().iter("Grid"):
-            if grid.find("Time") is None:
-                continue
-            for item in grid.iter("DataItem"):
-                values = h5[item.text.strip().split(":")[1]][...]
-                assert values.size > 0 and np.all(np.isfinite(values))
+    for item in ET.parse(path).getroot().iter("DataItem"):
+        file, dataset = item.text.strip().split(":")
+        with h5py.File(path.parent / file, "r") as h5:
+            values = h5[dataset][...]
+        assert values.size > 0 and np.all(np.isfinite(values))
+    for grid in ET.parse(path).getroot().iter("Grid"):
+        if grid.find("Time") is not None:
             times.add(float(grid.find("Time").get("Value")))
     return sorted(times)
 
@@ -315,9 +316,9 @@ def test_a_signal_before_the_time_loop_ends_the_run_cleanly(tmp_path):
 def test_sigkill_leaves_readable_outputs_up_to_the_last_flush(tmp_path, seed):
     """SIGKILL at a random moment of the time loop (seeded): probes.csv parses, its rows are
     every step from t = 0, dt apart, at least as many as the last running summary reported;
-    the XDMF series reads back in full (meshio), one output every output.every = 10 steps from
-    t = 0, at least up to the output before the last flushed probe row (the XDMF file is
-    closed after every output)."""
+    the XDMF series reads back in full (h5py), one output every output.every = 10 steps from
+    t = 0, holding at least the closed segments' outputs: of the n outputs before the last
+    flushed probe row, all but the open segment's (at most max(4, n/4), io.xdmf)."""
     out = tmp_path / "out"
     process = start("run", *LONG, "--out", str(out), "--quiet")
     wait_for_progress(out, 1, process)
@@ -331,7 +332,8 @@ def test_sigkill_leaves_readable_outputs_up_to_the_last_flush(tmp_path, seed):
     np.testing.assert_allclose(data[:, 0], 1e-4 * np.arange(data.shape[0]), rtol=1e-9, atol=1e-12)
     times = np.array(xdmf_times(out / "link.xdmf"))
     np.testing.assert_allclose(times, 1e-3 * np.arange(len(times)), rtol=1e-9, atol=1e-12)
-    assert times[-1] >= summary["progress"]["probes.csv"]["t"] - 1e-3 * (1 + 1e-9)
+    flushed = (summary["progress"]["probes.csv"]["rows"] - 1) // 10 + 1  # outputs before the flushed rows
+    assert len(times) >= flushed - max(4, flushed // 4)
 
 
 needs_mpirun = pytest.mark.skipif(shutil.which("mpirun") is None, reason="mpirun not installed")

@@ -4,8 +4,8 @@ the history files flushed as the run goes.
 * **Start.** Rank 0 creates the folder (or refuses a path that is a file or cannot be
   written) and every rank learns the outcome (fem.collective.on_root). If the folder holds
   an earlier run's ``summary.json``, that run's files are removed: its summary, probes,
-  plot, creep history, the XDMF/HDF5 of each body it lists, and partial files a killed
-  write left behind. Other files are never touched. A ``summary.json`` with status
+  plot, creep history, the XDMF and HDF5 segments of each body it lists, and partial files
+  a killed write left behind. Other files are never touched. A ``summary.json`` with status
   ``running`` then marks the folder as this run's.
 * **During.** The series the folder hands out (:meth:`OutputFolder.series`) are written,
   with a ``running`` summary, at most every :data:`FLUSH_SECONDS` of wall time, each file
@@ -89,8 +89,10 @@ class OutputFolder(os.PathLike):
         if bodies is None:
             return []
         names = [*RUN_FILES, *(f"{b}{ext}" for b in bodies for ext in (".xdmf", ".h5"))]
+        names = [n for n in names if Path(n).name == n]  # never outside the folder
+        segments = [p for b in bodies if Path(b).name == b for p in self.path.glob(f"{b}.[0-9]*.h5")]  # io.xdmf
         partial = [p for p in self.path.glob(".*.part*") if p.is_file()]
-        return [self.path / n for n in names if Path(n).name == n] + partial  # never outside the folder
+        return [self.path / n for n in names] + segments + partial
 
     def series(self, name: str, columns: list[str]) -> ProbeSeries:
         """A probe series written to ``name`` (a CSV in the folder) as the run goes."""

@@ -8,20 +8,21 @@ shows the link swinging; with ``displacement`` (scaled up) its deformation. Both
 versions write exactly these (P1 vectors and DG0 scalars are the fields whose XDMF form
 0.5 and 0.9 agree on).
 
-A run killed at any moment leaves ``BODY.xdmf`` + ``BODY.h5`` readable up to the last
-output time (the cost is measured in docs/reliability.md):
-
-* the HDF5 file is closed after every output time and reopened to append the next (HDF5
-  keeps an open file's metadata in memory: killed open, the whole series is unreadable);
-* dolfinx rewrites its XML in place at every write, so it writes a hidden working copy
-  ``.BODY.part.xdmf`` (its data ``.BODY.part.h5``, of which ``BODY.h5`` is a hard link),
-  and after every output time rank 0 publishes it as ``BODY.xdmf``, replaced atomically
-  (io.atomic), naming ``BODY.h5``. Closing the writer removes the working names.
+A run killed at any moment leaves ``BODY.xdmf`` readable up to its last closed segment
+(docs/reliability.md): a killed HDF5 file is unreadable if it was open for writing (HDF5
+keeps metadata in memory and rewrites it in place), and dolfinx rewrites its XML in place
+at every write. So the series is written in segments: dolfinx writes one at a time to the
+hidden ``.BODY.part.xdmf`` + ``.h5``; when it holds :data:`SEGMENT` output times, or a
+quarter of those written so far if more, it is closed, its data renamed ``BODY.K.h5``
+(K = 0, 1, ...), and rank 0 publishes ``BODY.xdmf``, replaced atomically (io.atomic): one
+series in ParaView over every closed segment, the mesh from the first. A kill loses at
+most the open segment's output times.
 """
 
 from __future__ import annotations
 
 import os
+import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import numpy as np
@@ -31,6 +32,10 @@ from dolfinx.io import XDMFFile
 from flexcreep.fem import _compat
 from flexcreep.fem.body import FlexibleBody
 from flexcreep.io import atomic
+
+#: Output times of the first segments (later ones hold a quarter of the series so far).
+SEGMENT = 4
+ET.register_namespace("xi", "http://www.w3.org/2001/XInclude")
 
 
 class BodyXDMF:
@@ -42,13 +47,11 @@ class BodyXDMF:
         self.body = body
         self.bridge = bridge
         self.path = Path(path)
-        self._work = self.path.with_name(f".{self.path.stem}.part.xdmf")  # dolfinx's XML and its .h5
-        with XDMFFile(body.comm, str(self._work), "w") as file:
-            file.write_mesh(body.mesh)
-        if body.comm.rank == 0:
-            self.path.with_suffix(".h5").unlink(missing_ok=True)
-            os.link(self._work.with_suffix(".h5"), self.path.with_suffix(".h5"))
-            self._publish()
+        self._work = self.path.with_name(f".{self.path.stem}.part.xdmf")  # the open segment (and its .h5)
+        self._segments, self._in_segment, self._written = 0, 0, 0
+        self._series = None  # rank 0: the published XML's root
+        self._file = None
+        self._open_segment()
         V1 = _compat.vector_space(body.mesh, 1)
         d = body.dim
         self._u = fem.Function(body.V)
@@ -75,23 +78,52 @@ class BodyXDMF:
         for name, function in self._cell.items():
             function.x.array[self._cell_dofs] = self.bridge.cell_average(point_fields[name])
             function.x.scatter_forward()
-        with XDMFFile(self.body.comm, str(self._work), "a") as file:
-            for function in (self._u1, self._r1, *self._cell.values()):
-                file.write_function(function, t)
-        if self.body.comm.rank == 0:
-            self._publish()
+        for function in (self._u1, self._r1, *self._cell.values()):
+            self._file.write_function(function, t)
+        self._in_segment += 1
+        self._written += 1
+        if self._in_segment >= max(SEGMENT, self._written // 4):
+            self._close_segment()
+            self._open_segment()
 
-    def _publish(self) -> None:
-        """``BODY.xdmf``: the working XML, naming ``BODY.h5`` (the same file by a hard link)."""
-        xml = self._work.read_text().replace(f">{self._work.with_suffix('.h5').name}:",
-                                             f">{self.path.with_suffix('.h5').name}:")
-        atomic.write_text(self.path, xml)
+    def _open_segment(self) -> None:
+        self._file = XDMFFile(self.body.comm, str(self._work), "w")
+        self._file.write_mesh(self.body.mesh)
+        self._in_segment = 0
+
+    def _close_segment(self) -> None:
+        """Close the open segment, name its data BODY.K.h5 and publish BODY.xdmf (rank 0)."""
+        self._file.close()
+        self._file = None
+        if self.body.comm.rank == 0:
+            data = self.path.with_name(f"{self.path.stem}.{self._segments}.h5")
+            os.replace(self._work.with_suffix(".h5"), data)
+            self._merge(ET.parse(self._work).getroot(), data.name)
+            self._work.unlink()
+            atomic.write_text(self.path, '<?xml version="1.0"?>\n<!DOCTYPE Xdmf SYSTEM "Xdmf.dtd" []>\n'
+                              + ET.tostring(self._series, encoding="unicode"))
+        self._segments += 1
+
+    def _merge(self, segment: ET.Element, data: str) -> None:
+        """Add a closed segment's time steps (its DataItems naming ``data``) to the series."""
+        for item in segment.iter("DataItem"):
+            item.text = f"{data}:{item.text.strip().split(':', 1)[1]}"
+        if self._series is None:
+            self._series = segment
+            return
+        domain = self._series.find("Domain")
+        for collection in segment.find("Domain").findall("Grid[@GridType='Collection']"):
+            name = collection.get("Name")
+            target = domain.find(f"Grid[@Name='{name}'][@GridType='Collection']")
+            if target is None:
+                domain.append(collection)
+            else:
+                target.extend(collection.findall("Grid"))
 
     def close(self) -> None:
-        """Remove the working names (BODY.xdmf and BODY.h5 stay); nothing is held open."""
-        if self.body.comm.rank == 0:
-            self._work.unlink(missing_ok=True)
-            self._work.with_suffix(".h5").unlink(missing_ok=True)
+        """Close the open segment (collective): BODY.xdmf then holds every output time."""
+        if self._file is not None:
+            self._close_segment()
 
     def __enter__(self):
         return self
