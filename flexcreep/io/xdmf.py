@@ -122,8 +122,16 @@ class BodyXDMF:
 
     def close(self) -> None:
         """Close the open segment (collective): BODY.xdmf then holds every output time."""
-        if self._file is not None:
+        if self._file is None:
+            return
+        if self._in_segment:
             self._close_segment()
+            return
+        self._file.close()  # a segment without output times: nothing to publish
+        self._file = None
+        if self.body.comm.rank == 0:
+            self._work.unlink()
+            self._work.with_suffix(".h5").unlink()
 
     def __enter__(self):
         return self
