@@ -411,9 +411,10 @@ def full_disk(tmp_path):
 
 @pytest.mark.parametrize("ranks", [1, 2])
 def test_a_full_disk_ends_the_run_with_the_message(full_disk, ranks):
-    """The disk fills while the run writes (rank 0): one message with the error and the file,
-    exit non-zero, no traceback; on 2 ranks the other rank does not wait for ever (the run
-    ends: the subprocess timeout would fail the test)."""
+    """The disk fills while the run writes: one message, exit non-zero, no traceback; serially
+    it names the error and the file; on 2 ranks the run ends (the subprocess timeout would fail
+    the test), with the error of whichever write failed first (parallel HDF5 reports a full
+    disk only in its own diagnostics: "Failed to close HDF5 file")."""
     if ranks > 1 and shutil.which("mpirun") is None:
         pytest.skip("mpirun not installed")
     cmd = [sys.executable, "-m", "flexcreep.cli", "run", *SMALL, "--out", str(full_disk / "out"), "--quiet"]
@@ -421,5 +422,6 @@ def test_a_full_disk_ends_the_run_with_the_message(full_disk, ranks):
                             text=True, timeout=300)
     assert result.returncode != 0
     lines = messages(result.stderr)
-    assert len(lines) == 1 and "No space left on device" in lines[0], result.stderr[-3000:]
+    assert len(lines) == 1, result.stderr[-3000:]
+    assert "No space left on device" in lines[0] or ranks > 1 and "HDF5" in lines[0], lines
     assert "Traceback" not in result.stderr

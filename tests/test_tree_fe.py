@@ -229,5 +229,5 @@ def test_rigid_double_pendulum_scene(tmp_path):
     assert error < 1e-4
     for name in ("upper", "lower"):
         assert summary["bodies"][name]["modes"] == 0 and summary["bodies"][name]["frequencies_hz"] == []
-        assert (tmp_path / f"{name}.xdmf").stat().st_size > 0 and (tmp_path / f"{name}.h5").stat().st_size > 0
+        assert (tmp_path / f"{name}.xdmf").stat().st_size > 0 and (tmp_path / f"{name}.0.h5").stat().st_size > 0
     assert all(entry["frequencies_hz"] == [] for entry in frequencies(plan, MPI.COMM_SELF, spins=[5.0]).values())

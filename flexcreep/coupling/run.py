@@ -244,13 +244,10 @@ def _run_link(plan: RunPlan, out: OutputFolder, comm: MPI.Comm, progress: bool, 
         with timer.phase("dynamic creep"):
             dynamic.advance(s.t, s.q)
 
-    try:
-        state, steps_done, error = _time_loop(plan, integrator, system, state, record,
-                                              write if writer else None, timer, progress, comm,
-                                              advance if dynamic else None)
-    finally:
-        if writer:
-            writer.close()
+    state, steps_done, error = _time_loop(plan, integrator, system, state, record, write if writer else None,
+                                          timer, progress, comm, advance if dynamic else None)
+    if writer:
+        writer.close()  # collective: not after an error that reached only some ranks (cli aborts)
     summary = _summary(plan, comm, timer, t_start, state, steps_done, error, series, {
         bplan.name: {
             "modes": n,
@@ -474,12 +471,10 @@ def _run_tree(plan: RunPlan, out: OutputFolder, comm: MPI.Comm, progress: bool, 
         for j, writer in enumerate(writers):
             writer.write(s.t, s.q[tree.modal_index[j]], kin[j]["A"], origin=kin[j]["R"])
 
-    try:
-        state, steps_done, error = _time_loop(plan, integrator, tree, state, record, write if writers else None,
-                                              timer, progress, comm)
-    finally:
-        for writer in writers:
-            writer.close()
+    state, steps_done, error = _time_loop(plan, integrator, tree, state, record, write if writers else None,
+                                          timer, progress, comm)
+    for writer in writers:
+        writer.close()  # collective: not after an error that reached only some ranks (cli aborts)
     summary = _summary(plan, comm, timer, t_start, state, steps_done, error, series, {
         b.name: {"modes": red.n_modes, "correction_modes": red.n_corrections,
                  "frequencies_hz": red.frequencies_hz.tolist(), "mass_kg": red.mass,

@@ -136,6 +136,7 @@ class BodyXDMF:
     def __enter__(self):
         return self
 
-    def __exit__(self, *exc):
-        self.close()
+    def __exit__(self, kind, *exc):
+        if kind is None:  # closing is collective: not while an error unwinds some ranks only
+            self.close()
         return False
