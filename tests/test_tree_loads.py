@@ -302,7 +302,7 @@ def test_traction_on_a_mesh_file_facet_group(tmp_path):
     field before the eigenproblem."""
     msh = tmp_path / "link_top.msh"
     write_link_with_top_group(msh)
-    raw = {"name": "top", "simulation": {"t_end": 0.5, "dt": 1.2e-4, "rho_inf": 1.0},
+    raw = {"name": "top", "simulation": {"t_end": 0.5, "dt": 1.25e-4, "rho_inf": 1.0},
            "output": {"xdmf": False, "plots": False},
            "bodies": [{"name": "link", "geometry": {"kind": "rectangle", "length": L, "height": H, "thickness": TH},
                        "mesh": {"file": str(msh)}, "material": {"E": 2e11, "nu": 0.29, "density": 7850.0},

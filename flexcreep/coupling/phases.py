@@ -57,14 +57,16 @@ def new_creep_state(plan, bridge, model: str) -> CreepState:
                       name=f"{plan.name}.creep", modulus=bridge.modulus)
 
 
-def creep_phase(body, bridge, eigen, plan, phase, external, bcs=None, progress: bool = True) -> CreepResult:
+def creep_phase(body, bridge, eigen, plan, phase, external, bcs=None, progress: bool = True,
+                new_series=ProbeSeries) -> CreepResult:
     """Run the creep phase of one body under the assembled ``external`` load (clamped at the
-    joint unless ``bcs`` are given); raise CreepPhaseFailed (history kept) on failure."""
+    joint unless ``bcs`` are given); raise CreepPhaseFailed (history kept) on failure.
+    ``new_series(columns)`` makes the history (e.g. one an output folder writes as it goes)."""
     material = plan.model.material
     model = body.element_model
     state = new_creep_state(plan, bridge, model)
     statics = NodalStatics(body, bridge, bcs)
-    history = ProbeSeries([f"tip_u{c}" for c in "xyz"[: body.dim]] + ["p_max", "von_mises_max", "dt"])
+    history = new_series([f"tip_u{c}" for c in "xyz"[: body.dim]] + ["p_max", "von_mises_max", "dt"])
     comm = body.comm
 
     def solve(t0, t1):

@@ -7,11 +7,12 @@ history files and the XDMF (from fields gathered to it).
 
 from __future__ import annotations
 
-import json
 import resource
+import signal
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -31,7 +32,10 @@ from flexcreep.fem._compat import DOLFINX_VERSION
 from flexcreep.fem.body import BodyModel, FlexibleBody
 from flexcreep.fem.mesh import LinkGeometry, MeshSpec, link_mesh, msh_path
 from flexcreep.fem.quadrature import QuadratureBridge
+from flexcreep.io import interrupt
 from flexcreep.io.console import Progress
+from flexcreep.io.interrupt import Interrupted
+from flexcreep.io.output import OutputFolder
 from flexcreep.io.pictures import peak_pictures
 from flexcreep.io.probes import ProbeSeries
 from flexcreep.io.xdmf import BodyXDMF
@@ -126,7 +130,12 @@ class RunPlan:
 
 
 class RunFailed(RuntimeError):
-    """The time loop stopped; outputs up to the last good step were written."""
+    """The time loop stopped (``status``: "failed", or "interrupted" by a signal); outputs up to
+    the last good step were written."""
+
+    def __init__(self, message: str, status: str = "failed"):
+        super().__init__(message)
+        self.status = status
 
 
 @dataclass
@@ -239,26 +248,24 @@ class CreepStart:
     phase: CreepResult
 
 
-def creep_start(plan: RunPlan, j: int, bodies: list[FlexibleBody], comm: MPI.Comm, timer: Timer, out: Path,
-                progress: bool) -> CreepStart | None:
+def creep_start(plan: RunPlan, j: int, bodies: list[FlexibleBody], comm: MPI.Comm, timer: Timer,
+                out: OutputFolder, progress: bool) -> CreepStart | None:
     """The creep phase of body j (or its start of dynamic creep); None if it does not creep.
-    A failed phase writes its history and raises RunFailed."""
+    Its history goes to ``out`` as it grows; a failed phase raises RunFailed."""
     bplan, body = plan.bodies[j], bodies[j]
     if bplan.creep_law is None or (plan.creep_phase is None and not bplan.creep_during_dynamics):
         return None
     thermal = creep_eigenstrains(body, bplan)
-    history = out / ("creep.csv" if len(plan.bodies) == 1 else f"{bplan.name}.creep.csv")
+    name = "creep.csv" if len(plan.bodies) == 1 else f"{bplan.name}.creep.csv"
+    history = ProbeSeries if plan.creep_phase is None else partial(out.series, name)  # flushed as it goes
     with timer.phase("creep phase"):
         try:
             external = held_static_load(plan, j, bodies)
             phase = plan.creep_phase or CreepPhasePlan(0.0, held_angle(plan, j) or 0.0)  # a tree body: held at its pose
-            result = creep_phase(body, thermal.bridge, thermal, bplan, phase, external, progress=progress)
+            result = creep_phase(body, thermal.bridge, thermal, bplan, phase, external, progress=progress,
+                                 new_series=history)
         except CreepPhaseFailed as err:
-            if comm.rank == 0:
-                err.history.write_csv(history)
-            raise RunFailed(f"{plan.name}: {err}; the creep history so far is in {history}") from None
-    if plan.creep_phase is not None and comm.rank == 0:
-        result.history.write_csv(history)
+            raise RunFailed(f"{plan.name}: {err}; the creep history so far is in {out / name}") from None
     return CreepStart(thermal, phase=result)
 
 
@@ -303,7 +310,7 @@ def prepare_body(plan: RunPlan, j: int, body: FlexibleBody, start: CreepStart | 
     return BodyRun(bplan, body, reduced, eigen, load, creep, dynamic, damping, loads)
 
 
-def prepare_bodies(plan: RunPlan, comm: MPI.Comm, timer: Timer, out: Path, progress: bool) -> list[BodyRun]:
+def prepare_bodies(plan: RunPlan, comm: MPI.Comm, timer: Timer, out: OutputFolder, progress: bool) -> list[BodyRun]:
     """The per-body pipeline of every body: mesh → operators → modes (all bodies first, so that
     a creep phase may see the whole tree) → creep phase → correction vectors → reduction →
     eigenstrain and creep providers."""
@@ -355,7 +362,7 @@ class Probes:
 
     ENERGIES = ("kinetic", "strain", "gravity", "springs")
 
-    def __init__(self, plan: RunPlan, bodies: list[BodyRun], system):
+    def __init__(self, plan: RunPlan, bodies: list[BodyRun], system, out: OutputFolder):
         self.plan, self.bodies, self.system = plan, bodies, system
         columns, self._layout = [], []
         for j, b in enumerate(bodies):
@@ -377,7 +384,7 @@ class Probes:
         columns += [f"{bodies[j].plan.name}_energy_damping" for j in self._damped]
         columns += [f"{bodies[j].plan.name}_load_work" for j in self._loaded]
         columns += [f"{bodies[j].plan.name}_creep_p_max" for j, _ in enumerate(bodies) if bodies[j].dynamic]
-        self.series = ProbeSeries(columns)
+        self.series = out.series("probes.csv", columns)
         self.work = [0.0] * len(self._driven)
         self._power = None
         self.dissipated = np.zeros(len(self._damped) + len(self._loaded))
@@ -421,11 +428,13 @@ class Probes:
 def run(plan: RunPlan, out: Path, comm: MPI.Comm = MPI.COMM_WORLD, progress: bool = True) -> dict:
     """Run the plan, write ``out``/summary.json, probes.csv, XDMF and plots; return the summary.
     Every scene takes the same way: each body through prepare_body, the bodies into one tree
-    (multibody.tree, or its fast path), one time loop, one probe schema (Probes)."""
-    out = Path(out)
-    if comm.rank == 0:
-        out.mkdir(parents=True, exist_ok=True)
-    comm.barrier()
+    (multibody.tree, or its fast path), one time loop, one probe schema (Probes). The folder
+    holds this run's files only, written as the run goes (io.output)."""
+    with OutputFolder(out, comm, plan.name, [b.name for b in plan.bodies]) as folder:
+        return _run(plan, folder, comm, progress)
+
+
+def _run(plan: RunPlan, out: OutputFolder, comm: MPI.Comm, progress: bool) -> dict:
     timer = Timer()
     t_start = time.perf_counter()
     bodies = prepare_bodies(plan, comm, timer, out, progress)
@@ -438,7 +447,7 @@ def run(plan: RunPlan, out: Path, comm: MPI.Comm = MPI.COMM_WORLD, progress: boo
     q0 = system.initial_coordinates(plan.initial, 0.0, q0, u0)
     integrator = GeneralizedAlpha(plan.rho_inf, plan.dt, rtol=plan.newton_rtol)
     state = integrator.initial_state(system, 0.0, q0, u0)
-    probes = Probes(plan, bodies, system)
+    probes = Probes(plan, bodies, system, out)
 
     writers = []
     if plan.xdmf:
@@ -464,13 +473,11 @@ def run(plan: RunPlan, out: Path, comm: MPI.Comm = MPI.COMM_WORLD, progress: boo
             for j, dynamic in creeping:
                 dynamic.advance(s.t, s.q[system.modal_index[j]])
 
-    try:
-        state, steps_done, error = _time_loop(plan, integrator, system, state, probes.record,
-                                              write if writers else None, timer, progress, comm,
-                                              advance if creeping else None)
-    finally:
-        for writer in writers:
-            writer.close()
+    state, steps_done, error = _time_loop(plan, integrator, system, state, probes.record,
+                                          write if writers else None, timer, progress, comm,
+                                          advance if creeping else None)
+    for writer in writers:
+        writer.close()  # collective: not after an error that reached only some ranks (cli aborts)
     summary = _summary(plan, comm, timer, t_start, state, steps_done, error, probes.series,
                        {b.plan.name: _body_summary(plan, b, timer, steps_done) for b in bodies})
     modes = sum(b.reduced.n_modes for b in bodies)
@@ -508,10 +515,20 @@ def _body_summary(plan: RunPlan, b: BodyRun, timer: Timer, steps_done: int) -> d
     return entry
 
 
+#: What a time step may raise when the numerics fail (the run then ends with status "failed").
+STEP_FAILURES = (RuntimeError, ArithmeticError, ValueError, np.linalg.LinAlgError)
+#: On several ranks, how many steps at most between agreements on whether to stop. Each is an
+#: allreduce that makes the ranks wait for each other: on oversubscribed cores, one per step
+#: doubled the cost of a step of the default scene on 2 ranks.
+AGREE_EVERY = 200
+
+
 def _time_loop(plan, integrator, system, state, record, write, timer, progress, comm, advance=None):
     """Integrate to t_end, recording every step and writing every output.every steps; a
-    failure stops the loop and is returned (the last good state is kept). ``advance(state)``
-    updates what follows each accepted step (dynamic creep) before the step counts."""
+    failure (on any rank) or an interruption (SIGINT, SIGTERM) stops the loop between steps
+    on every rank (io.interrupt.requested) and is returned as the exception (the last good
+    state is kept). ``advance(state)`` updates what follows each accepted step (dynamic
+    creep) before the step counts."""
     n_steps = int(round(plan.t_end / plan.dt))
     steps_done, error = 0, None
     bar = Progress(plan.name, plan.t_end, progress and comm.rank == 0)
@@ -519,30 +536,46 @@ def _time_loop(plan, integrator, system, state, record, write, timer, progress, 
         record(state)
         if write:
             write(state)
-        with timer.phase("time stepping"):
+        with timer.phase("time stepping"), interrupt.deferred():
             for i in range(1, n_steps + 1):
-                new = integrator.step(system, state)
+                failure = None
+                try:
+                    new = integrator.step(system, state)
+                except STEP_FAILURES as err:
+                    failure = err
+                # Every rank stops at its next agreement if any rank failed or was signalled; one
+                # comes before each collective (the output, dynamic creep's update, the loop's end).
+                output = write is not None and i % plan.output_every == 0
+                if (failure is not None or comm.size == 1 or advance is not None or output or i % AGREE_EVERY == 0
+                        or i == n_steps):
+                    stop = interrupt.requested(comm, failure)
+                    if stop is not None:
+                        raise stop
                 if advance is not None:
                     advance(new)
                 state, steps_done = new, i
                 record(state)
-                if write and i % plan.output_every == 0:
+                if output:
                     with timer.phase("output"):
                         write(state)
                 bar.update(state.t, plan.dt, integrator.iterations)
-    except (RuntimeError, ArithmeticError, np.linalg.LinAlgError) as err:
-        error = f"{type(err).__name__}: {err}"
+    except (*STEP_FAILURES, Interrupted) as err:
+        error = err
+    except KeyboardInterrupt:  # SIGINT where io.interrupt.install was not called (the Python API)
+        error = Interrupted(signal.SIGINT)
     finally:
         bar.close()
     return state, steps_done, error
 
 
 def _summary(plan, comm, timer, t_start, state, steps_done, error, series, bodies) -> dict:
+    """The summary of a finished loop; ``error``: None, or the exception that stopped it."""
     loop_seconds = timer.seconds.get("time stepping", 0.0) - timer.seconds.get("output", 0.0)
+    interrupted = isinstance(error, Interrupted)
     return {
         "scene": plan.name,
-        "status": "ok" if error is None else "failed",
-        "error": error,
+        "status": "ok" if error is None else "interrupted" if interrupted else "failed",
+        "error": None if error is None else str(error) if interrupted else f"{type(error).__name__}: {error}",
         "t_final": state.t,
         "steps": steps_done,
         "dt": plan.dt,
@@ -560,21 +593,22 @@ def _summary(plan, comm, timer, t_start, state, steps_done, error, series, bodie
     }
 
 
-def _finish(out, plan, summary, series, comm, title) -> dict:
-    """Write probes.csv, summary.json, the plot and the pictures (rank 0); raise RunFailed after a failure.
-    Every rank returns once the files are written (so any rank may read them)."""
-    if comm.rank == 0:
-        series.write_csv(out / "probes.csv")
-        if plan.plots:
-            from flexcreep.io.plots import plot_probes
+def _finish(out: OutputFolder, plan, summary, series, comm, title) -> dict:
+    """Write probes.csv, summary.json, the plot and the pictures (rank 0); raise RunFailed after
+    a failure or an interruption. Every rank returns once the files are written (so any rank
+    may read them), or raises rank 0's error in writing them."""
+    plots = {}
+    if plan.plots:
+        from flexcreep.io.plots import plot_probes
 
-            plot_probes(series, out / "probes.png", title)
-            summary["pictures"] = (peak_pictures(out, [b.name for b in plan.bodies]) if plan.xdmf else
+        plots["probes.png"] = lambda path: plot_probes(series, path, title)
+        if comm.rank == 0:
+            summary["pictures"] = (peak_pictures(out.path, [b.name for b in plan.bodies]) if plan.xdmf else
                                    {"skipped": "output.xdmf = false (the pictures are drawn from the XDMF)"})
-        (out / "summary.json").write_text(json.dumps(summary, indent=2))
-    comm.barrier()
-    if summary["error"] is not None:
-        raise RunFailed(f"{plan.name}: {summary['error']}; outputs up to t = {summary['t_final']:g} s are in {out}")
+    out.finish(summary, plots)
+    if summary["status"] != "ok":
+        raise RunFailed(f"{plan.name}: {summary['error']}; outputs up to t = {summary['t_final']:g} s are in {out}",
+                        summary["status"])
     return summary
 
 

@@ -10,10 +10,10 @@ coloured by any of the cell fields.
 
 Layout: ``BODY.xdmf`` holds one temporal collection of uniform grids; every grid points at
 the same ``/mesh/geometry`` and ``/mesh/topology`` of ``BODY.h5`` and at its own
-``/step<k>/<field>`` arrays. Rank 0 writes both files from fields gathered over the
+``/step<k>/<field>`` arrays in the segment files ``BODY.K.h5`` (_Series: a killed run keeps
+all but the open segment's steps). Rank 0 writes the files from fields gathered over the
 communicator (points in the global numbering of the P1 space, cells in rank order), so a
-run on any number of ranks writes one file with the same content. The XML is complete after
-every step: a run that stops early leaves a readable file.
+run on any number of ranks writes the same content.
 """
 
 from __future__ import annotations
@@ -26,6 +26,7 @@ from dolfinx import fem
 
 from flexcreep.fem import _compat
 from flexcreep.fem.body import FlexibleBody
+from flexcreep.io import atomic
 
 _TOPOLOGY = {(2, 3): "Triangle", (3, 4): "Tetrahedron"}  # (cell dimension, vertices) -> XDMF type
 _TAIL = "</Grid>\n</Domain>\n</Xdmf>\n"
@@ -98,50 +99,72 @@ def _three(vectors: np.ndarray) -> np.ndarray:
 
 
 class _Series:
-    """The two files of a time series on one mesh (one process)."""
+    """The files of a time series on one mesh (one process): the mesh in ``BODY.h5``, written
+    once; the fields in segments ``BODY.K.h5`` (K = 0, 1, ...), each closed once it holds
+    max(4, a quarter of the steps before it) steps and never written again; ``BODY.xdmf``,
+    replaced atomically (io.atomic) whenever a segment closes, over the closed segments only.
+    A run killed at any moment leaves an XDMF that reads back in full, short of at most the
+    open segment's steps (a quarter of the series)."""
 
     def __init__(self, path: Path, name: str, points: np.ndarray, cells: np.ndarray, topology: str):
         import h5py
 
-        self.h5_name = path.with_suffix(".h5").name
-        self._h5 = h5py.File(path.with_suffix(".h5"), "w")
-        self._h5["/mesh/geometry"] = points
-        self._h5["/mesh/topology"] = cells
+        self._h5py = h5py
+        self.path = path
+        with h5py.File(path.with_suffix(".h5"), "w") as mesh:
+            mesh["/mesh/geometry"] = points
+            mesh["/mesh/topology"] = cells
+        stem = path.with_suffix(".h5").name
         self._mesh = (f'<Topology TopologyType="{topology}" NumberOfElements="{len(cells)}">'
-                      f"{self._item('/mesh/topology')}</Topology>\n"
-                      f'<Geometry GeometryType="XYZ">{self._item("/mesh/geometry")}</Geometry>\n')
+                      f"{_item(stem, '/mesh/topology', cells)}</Topology>\n"
+                      f'<Geometry GeometryType="XYZ">{_item(stem, "/mesh/geometry", points)}</Geometry>\n')
         self.name = quoteattr(name)
         self.steps = 0
-        self._xml = open(path, "w")  # kept open for the run: closed in close()
-        self._xml.write('<?xml version="1.0"?>\n<Xdmf Version="3.0">\n<Domain>\n'
-                        f'<Grid Name={self.name} GridType="Collection" CollectionType="Temporal">\n')
-        self._end = self._xml.tell()
-        self._xml.write(_TAIL)
-
-    def _item(self, dataset: str) -> str:
-        data = self._h5[dataset]
-        kind = "Float" if data.dtype.kind == "f" else "Int"
-        return (f'<DataItem DataType="{kind}" Precision="{data.dtype.itemsize}" Format="HDF" '
-                f'Dimensions="{" ".join(map(str, data.shape))}">{escape(self.h5_name)}:{dataset}</DataItem>')
+        self._closed: list[str] = []  # the grids of the closed segments
+        self._open: list[str] = []  # the grids of the open segment
+        self._segment = None  # the open segment's h5py file
+        self._segment_name = ""
+        self._segments = 0
+        self._publish()
 
     def append(self, t: float, nodes: dict[str, np.ndarray], cells: dict[str, np.ndarray]) -> None:
+        if self._segment is None:
+            self._segment_name = f"{self.path.stem}.{self._segments}.h5"
+            self._segments += 1
+            self._segment = self._h5py.File(self.path.with_name(self._segment_name), "w")
         attributes = []
         for center, fields in (("Node", nodes), ("Cell", cells)):
             for field, values in fields.items():
                 dataset = f"/step{self.steps}/{field}"
-                self._h5[dataset] = values
+                self._segment[dataset] = values
                 kind = "Vector" if values.ndim == 2 else "Scalar"
                 attributes.append(f'<Attribute Name={quoteattr(field)} AttributeType="{kind}" Center="{center}">'
-                                  f"{self._item(dataset)}</Attribute>\n")
-        self._h5.flush()
+                                  f"{_item(self._segment_name, dataset, values)}</Attribute>\n")
         self.steps += 1
-        self._xml.seek(self._end)
-        self._xml.write(f'<Grid Name={self.name} GridType="Uniform">\n<Time Value="{float(t)!r}"/>\n{self._mesh}'
-                        + "".join(attributes) + "</Grid>\n")
-        self._end = self._xml.tell()
-        self._xml.write(_TAIL)
-        self._xml.flush()
+        self._open.append(f'<Grid Name={self.name} GridType="Uniform">\n<Time Value="{float(t)!r}"/>\n{self._mesh}'
+                          + "".join(attributes) + "</Grid>\n")
+        if len(self._open) >= max(4, len(self._closed) // 3):  # a quarter of the steps so far
+            self._close_segment()
+
+    def _close_segment(self) -> None:
+        if self._segment is None:
+            return
+        self._segment.close()
+        self._segment = None
+        self._closed += self._open
+        self._open = []
+        self._publish()
+
+    def _publish(self) -> None:
+        atomic.write_text(self.path, '<?xml version="1.0"?>\n<Xdmf Version="3.0">\n<Domain>\n'
+                          f'<Grid Name={self.name} GridType="Collection" CollectionType="Temporal">\n'
+                          + "".join(self._closed) + _TAIL)
 
     def close(self) -> None:
-        self._xml.close()
-        self._h5.close()
+        self._close_segment()
+
+
+def _item(h5_name: str, dataset: str, data: np.ndarray) -> str:
+    kind = "Float" if data.dtype.kind == "f" else "Int"
+    return (f'<DataItem DataType="{kind}" Precision="{data.dtype.itemsize}" Format="HDF" '
+            f'Dimensions="{" ".join(map(str, data.shape))}">{escape(h5_name)}:{dataset}</DataItem>')
