@@ -206,13 +206,15 @@ def test_a_rerun_replaces_the_earlier_runs_files_only(tmp_path):
     out = tmp_path / "out"
     assert flexcreep("run", *SMALL, *s("bodies.0.name=old", "simulation.t_end=0.01"), "--out", str(out),
                      "--quiet").returncode == 0
-    assert {p.name for p in out.iterdir()} == {"summary.json", "probes.csv", "old.xdmf", "old.0.h5", "old.1.h5"}
+    assert {p.name for p in out.iterdir()} == {"summary.json", "probes.csv", "old.xdmf", "old.h5", "old.0.h5",
+                                               "old.1.h5"}
     (out / "notes.txt").write_text("mine")
     result = flexcreep("run", *SMALL, *s("bodies.0.joint.rate=", "bodies.0.joint.angle=sqrt(0.002 - t)"),
                        "--out", str(out), "--quiet")
     assert result.returncode == 1 and "Traceback" not in result.stderr
     assert "math domain error" in messages(result.stderr)[0]
-    assert {p.name for p in out.iterdir()} == {"summary.json", "probes.csv", "link.xdmf", "link.0.h5", "notes.txt"}
+    assert {p.name for p in out.iterdir()} == {"summary.json", "probes.csv", "link.xdmf", "link.h5", "link.0.h5",
+                                               "notes.txt"}
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "failed" and "math domain error" in summary["error"]
     _, data = read_csv(out / "probes.csv")

@@ -16,10 +16,8 @@ DEMOS = sorted((Path(__file__).parents[2] / "demos").glob("*.toml"))
 
 
 def expected_cell_fields(plan, body) -> set[str]:
-    """What the scene has: von Mises on a single link (the tree path writes none yet), its
-    temperature field, and the creep strain when creep is simulated."""
-    if plan.tree:
-        return set()
+    """What the scene has, on every body of any tree (one pipeline): von Mises, its temperature
+    field, and the creep strain when creep is simulated."""
     creeps = body.creep_law is not None and (plan.creep_phase is not None or body.creep_during_dynamics)
     return {"von_mises"} | ({"temperature"} if body.temperature is not None else set()) | (
         {"creep_strain"} if creeps else set())

@@ -61,7 +61,7 @@ def test_meshio_reads_every_field_at_every_step(runs):
     n_out = round(T_END / (DT * EVERY))
     np.testing.assert_allclose([t for t, _, _ in steps], DT * EVERY * np.arange(n_out + 1), atol=1e-12)
     header, probes = read_csv(runs / "serial" / "probes.csv")
-    tip_columns = [header.index("tip_ux"), header.index("tip_uy")]
+    tip_columns = [header.index("link_tip_ux"), header.index("link_tip_uy")]
     peak = np.abs(probes[:, tip_columns]).max()
     tip = np.flatnonzero(np.isclose(points[:, 0], points[:, 0].max()))
     tip = tip[np.argsort(points[tip, 1])]
