@@ -20,7 +20,7 @@ def on_root(comm: MPI.Comm, work, *args):
             result = work(*args)
         except Exception as err:  # any failure of rank 0's work: every rank must hear of it
             error = err
-            error.every_rank = True
+            setattr(error, "every_rank", True)  # noqa: B010 (an attribute exceptions do not declare)
     if comm.size > 1:
         kind, message, result = comm.bcast(
             (None, None, result) if error is None else (type(error), str(error), None), root=0)
@@ -29,7 +29,7 @@ def on_root(comm: MPI.Comm, work, *args):
                 error = kind(message)
             except Exception:  # an exception type whose constructor wants more than a message
                 error = RuntimeError(message)
-            error.every_rank = True
+            setattr(error, "every_rank", True)  # noqa: B010
     if error is not None:
         raise error
     return result

@@ -172,8 +172,12 @@ def quarter_annulus(inner: float, outer: float, radial: int, circumferential: in
         raise ValueError(f"quarter annulus progression = {progression!r} is not allowed: need a ratio > 0")
     key = json.dumps({"annulus": [inner, outer, radial, circumferential, progression]})
     path = MESH_CACHE / f"annulus-{hashlib.sha1(key.encode()).hexdigest()[:12]}.msh"
-    on_root(comm, lambda: path.exists() or _write_msh(
-        lambda gmsh: _annulus(gmsh, inner, outer, radial, circumferential, progression), 2, path))
+
+    def generate() -> None:
+        if not path.exists():
+            _write_msh(lambda gmsh: _annulus(gmsh, inner, outer, radial, circumferential, progression), 2, path)
+
+    on_root(comm, generate)
     return _read(path, comm, 2)
 
 
