@@ -18,6 +18,7 @@ from flexcreep.coupling.phases import creep_phase, held_gravity_load
 from flexcreep.coupling.run import BodyPlan, CreepPhasePlan, RunPlan, Timer, held_tree, prepare_bodies
 from flexcreep.coupling.tree_phases import creep_eigenstrains, held_load
 from flexcreep.fem import _compat
+from flexcreep.io.output import OutputFolder
 from flexcreep.materials.creep import Norton
 from flexcreep.materials.elastic import IsotropicElastic
 from flexcreep.multibody.motion import PrescribedAngle
@@ -61,7 +62,8 @@ def test_tree_body_creeps_under_its_childs_weight_as_the_fibre_beam(tmp_path):
              "geometry": {"kind": "rectangle", "length": L2, "height": h2, "thickness": b},
              "mesh": {"divisions": [4, 2], "order": 1}, "material": steel, "modes": {"count": 0},
              "joint": {"angle0": angle}}]})
-    arm, hand = prepare_bodies(build(scene), MPI.COMM_WORLD, Timer(), tmp_path, progress=False)
+    with OutputFolder(tmp_path, MPI.COMM_WORLD, "tree_creep", ["arm", "hand"]) as out:
+        arm, hand = prepare_bodies(build(scene), MPI.COMM_WORLD, Timer(), out, progress=False)
     assert hand.creep is None
     result = arm.creep
 

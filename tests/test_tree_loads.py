@@ -60,8 +60,8 @@ def full_fe_tip(body: FlexibleBody, load_form) -> np.ndarray:
 @pytest.fixture(scope="module")
 def step_response(tmp_path_factory):
     """A locked steel link (40 × 4 P2, 6 modes, ζ = 5 %) under a tip force stepped on at t = 0,
-    no gravity, 0.5 s (40 periods of the first mode) at dt = 1.2e-4 s."""
-    scene = link_scene({"angle": "0"}, [{"at": "tip", "force": [0.0, TIP_FORCE, 0.0]}], 0.5, 1.2e-4)
+    no gravity, 0.5 s (40 periods of the first mode) at dt = 1.25e-4 s."""
+    scene = link_scene({"angle": "0"}, [{"at": "tip", "force": [0.0, TIP_FORCE, 0.0]}], 0.5, 1.25e-4)
     return probes(scene, tmp_path_factory.mktemp("step"))
 
 
