@@ -11,7 +11,7 @@ from references.beam_creep import cantilever_tip_creep, stationary_curvature_rat
 
 from flexcreep.coupling.eigenstrains import Eigenstrains
 from flexcreep.coupling.phases import creep_phase
-from flexcreep.coupling.run import BodyPlan, CreepPhasePlan
+from flexcreep.coupling.plan import BodyPlan, CreepPhasePlan
 from flexcreep.fem import _compat
 from flexcreep.fem.quadrature import QuadratureBridge
 from flexcreep.materials.creep import Norton

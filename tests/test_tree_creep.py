@@ -15,7 +15,8 @@ from mpi4py import MPI
 from references.beam_creep import cantilever_tip_creep
 
 from flexcreep.coupling.phases import creep_phase, held_gravity_load
-from flexcreep.coupling.run import BodyPlan, CreepPhasePlan, RunPlan, Timer, held_tree, prepare_bodies
+from flexcreep.coupling.plan import BodyPlan, CreepPhasePlan, RunPlan
+from flexcreep.coupling.run import Timer, held_tree, prepare_bodies
 from flexcreep.coupling.tree_phases import creep_eigenstrains, held_load
 from flexcreep.fem import _compat
 from flexcreep.materials.creep import Norton

@@ -9,9 +9,6 @@ that outputs can rebuild the displacement field u = Φ η on the mesh.
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass, field
-
 import numpy as np
 import ufl
 from dolfinx import fem
@@ -20,28 +17,12 @@ from petsc4py import PETSc
 from slepc4py import SLEPc
 
 from flexcreep.fem import _compat
-from flexcreep.fem.mesh import FACET_NAMES, JOINT_TAG, TIP_TAG, LinkGeometry, LinkMesh
-from flexcreep.materials.elastic import IsotropicElastic
+from flexcreep.fem.mesh import FACET_NAMES, JOINT_TAG, TIP_TAG, BodyModel, LinkMesh
 from flexcreep.materials.tensors import THREE_D, StressLayout, stress_layout
-from flexcreep.materials.thermal import PropertyTable, thermal_strain
+from flexcreep.materials.thermal import thermal_strain
 from flexcreep.multibody.loads import LoadSite
 from flexcreep.multibody.reduced_body import ReducedBody
 from flexcreep.multibody.stiffening import TIP_LOADS, UNIT_LOADS
-
-
-@dataclass(frozen=True)
-class BodyModel:
-    """What the fem layer needs to know about a body besides its mesh."""
-
-    geometry: LinkGeometry
-    material: IsotropicElastic
-    degree: int = 2  # Lagrange degree of the displacement space
-    stress_state: str = "plane_stress"  # 2-D only: "plane_stress" or "plane_strain"
-    tip_mass: float = 0.0  # [kg], smeared uniformly over the tip face
-    # E(X) [Pa] at points (N, d) where the modulus varies over the body (e.g. E(T(X)) of an
-    # E table); D(X) = E(X)/material.E · material.D. None: material.E everywhere.
-    modulus: Callable[[np.ndarray], np.ndarray] | None = field(default=None, compare=False)
-    alpha_table: PropertyTable | None = None  # instantaneous α(T); None: material.alpha
 
 
 class FlexibleBody:

@@ -25,12 +25,16 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-from dataclasses import asdict, dataclass
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
+import numpy as np
 from mpi4py import MPI
 
 from flexcreep.fem.collective import on_root
+from flexcreep.materials.elastic import IsotropicElastic
+from flexcreep.materials.thermal import PropertyTable
 
 CELL_TAG = 1
 JOINT_TAG = 1
@@ -74,6 +78,21 @@ class MeshSpec:
     size: float | None = None
     diagonal: str = "right"
     file: str | None = None
+
+
+@dataclass(frozen=True)
+class BodyModel:
+    """What the fem layer needs to know about a body besides its mesh."""
+
+    geometry: LinkGeometry
+    material: IsotropicElastic
+    degree: int = 2  # Lagrange degree of the displacement space
+    stress_state: str = "plane_stress"  # 2-D only: "plane_stress" or "plane_strain"
+    tip_mass: float = 0.0  # [kg], smeared uniformly over the tip face
+    # E(X) [Pa] at points (N, d) where the modulus varies over the body (e.g. E(T(X)) of an
+    # E table); D(X) = E(X)/material.E · material.D. None: material.E everywhere.
+    modulus: Callable[[np.ndarray], np.ndarray] | None = field(default=None, compare=False)
+    alpha_table: PropertyTable | None = None  # instantaneous α(T); None: material.alpha
 
 
 @dataclass

@@ -7,6 +7,7 @@ plain Python functions of a float (cheap enough for the time loop).
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -19,8 +20,15 @@ _t = symbol("t")
 
 def parse_time_expression(text: str, parameters: dict[str, float], field: str) -> sympy.Expr:
     """Parse ``text`` as an expression of t and the named parameters (flexcreep.expressions);
-    errors name ``field``."""
-    return parse(text, field, ["t"], parameters)
+    errors name ``field``. Each field is parsed once: validation and the builder share it."""
+    if not isinstance(text, str):
+        return parse(text, field, ["t"], parameters)  # refused there, naming the field
+    return _parsed(text, tuple(sorted(parameters.items())), field)
+
+
+@functools.lru_cache(maxsize=1024)
+def _parsed(text: str, parameter_items: tuple, field: str) -> sympy.Expr:
+    return parse(text, field, ["t"], dict(parameter_items))
 
 
 def time_function(text: str, parameters: dict[str, float], field: str) -> Callable[[float], float]:
@@ -47,26 +55,34 @@ class PrescribedAngle:
         parameters: dict[str, float] | None = None,
         field: str = "joint.motion",
     ) -> PrescribedAngle:
-        parameters = parameters or {}
-        if (angle is None) == (rate is None):
-            raise ValueError(f"{field}: give exactly one of 'angle' or 'rate'")
-        if angle is not None:
-            theta = parse_time_expression(angle, parameters, f"{field}.angle")
-        else:
-            tau = sympy.Symbol("tau", real=True)
-            omega = parse_time_expression(rate, parameters, f"{field}.rate")
-            theta = angle0 + sympy.integrate(omega.subs(_t, tau), (tau, 0, _t))
-            if theta.has(sympy.Integral):
-                raise ValueError(f"{field}.rate = {rate!r} has no closed-form integral: give 'angle' instead")
-        theta = sympy.simplify(theta)
-        derivatives = [theta, sympy.diff(theta, _t), sympy.diff(theta, _t, 2)]
-        given = f"{field}.{'angle' if angle is not None else 'rate'}"
-        text = angle if angle is not None else rate
-        compiled = [scalar_function(expr, ["t"], f"{given} (its {name})", text)
-                    for expr, name in zip(derivatives, ("θ", "θ̇", "θ̈"))]
-        for fn, name in zip(compiled, ("θ", "θ̇", "θ̈")):
-            try:
-                fn(0.0)
-            except ArithmeticError as err:
-                raise ValueError(f"{given}: {name} is not finite at t = 0 ({err})") from None
-        return cls(theta, *compiled)
+        return _prescribed(cls, angle, rate, float(angle0), tuple(sorted((parameters or {}).items())), field)
+
+
+@functools.lru_cache(maxsize=256)
+def _prescribed(cls, angle: str | None, rate: str | None, angle0: float, parameter_items: tuple,
+                field: str) -> PrescribedAngle:
+    """PrescribedAngle.from_scene, once per motion: validation and the builder share the result
+    (the symbolic work, sympy's integral and simplification, is done once)."""
+    parameters = dict(parameter_items)
+    if (angle is None) == (rate is None):
+        raise ValueError(f"{field}: give exactly one of 'angle' or 'rate'")
+    if angle is not None:
+        theta = parse_time_expression(angle, parameters, f"{field}.angle")
+    else:
+        tau = sympy.Symbol("tau", real=True)
+        omega = parse_time_expression(rate, parameters, f"{field}.rate")
+        theta = angle0 + sympy.integrate(omega.subs(_t, tau), (tau, 0, _t))
+        if theta.has(sympy.Integral):
+            raise ValueError(f"{field}.rate = {rate!r} has no closed-form integral: give 'angle' instead")
+    theta = sympy.simplify(theta)
+    derivatives = [theta, sympy.diff(theta, _t), sympy.diff(theta, _t, 2)]
+    given = f"{field}.{'angle' if angle is not None else 'rate'}"
+    text = angle if angle is not None else rate
+    compiled = [scalar_function(expr, ["t"], f"{given} (its {name})", text)
+                for expr, name in zip(derivatives, ("θ", "θ̇", "θ̈"))]
+    for fn, name in zip(compiled, ("θ", "θ̇", "θ̈")):
+        try:
+            fn(0.0)
+        except ArithmeticError as err:
+            raise ValueError(f"{given}: {name} is not finite at t = 0 ({err})") from None
+    return cls(theta, *compiled)

@@ -5,9 +5,8 @@ from __future__ import annotations
 import numpy as np
 import sympy
 
-from flexcreep.coupling.run import BodyPlan, CreepPhasePlan, LoadPlan, RunPlan, held_angle
-from flexcreep.fem.body import BodyModel
-from flexcreep.fem.mesh import LinkGeometry, MeshSpec
+from flexcreep.coupling.plan import BodyPlan, CreepPhasePlan, LoadPlan, RunPlan, held_angle
+from flexcreep.fem.mesh import BodyModel, LinkGeometry, MeshSpec
 from flexcreep.materials.creep import law_from_fields
 from flexcreep.materials.elastic import IsotropicElastic
 from flexcreep.multibody.motion import PrescribedAngle, time_function

@@ -10,8 +10,11 @@ from __future__ import annotations
 
 import copy
 import difflib
+import functools
+import json
 import keyword
 import math
+import os
 import re
 import tomllib
 from collections.abc import Callable
@@ -849,8 +852,19 @@ def _validate_rigid(scene: dict) -> None:
 
 
 def temperature_field(t: dict, name: str):
-    """The TemperatureField of a validated temperature table (None for kind 'none')."""
+    """The TemperatureField of a validated temperature table (None for kind 'none'), built
+    once per table and state of its files: validation and the builder share it, so a file
+    is read once."""
+    files = [f for f in [t.get("file"), *(t.get("files") or [])] if f is not None]
+    stamps = tuple(os.stat(f).st_mtime_ns if os.path.exists(f) else None for f in files)
+    return _temperature_field(json.dumps(t, sort_keys=True), name, stamps)
+
+
+@functools.lru_cache(maxsize=64)
+def _temperature_field(table: str, name: str, stamps: tuple):
     from flexcreep.materials.thermal import TemperatureField
+
+    t = json.loads(table)
 
     if t["kind"] == "none":
         return None

@@ -1,0 +1,73 @@
+"""A scene is parsed once, and checked without the finite-element stack.
+
+`flexcreep validate` and `explain` import neither dolfinx nor PETSc nor SLEPc (checked in a
+fresh interpreter's sys.modules); validation and the builder share every parsed expression,
+prescribed motion and temperature field (counted: each parse or file read happens once).
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from test_scene_temperature import write_sample
+
+from flexcreep.multibody import motion
+from flexcreep.scene import schema
+from flexcreep.scene.builder import build
+
+ROOT = Path(__file__).resolve().parents[1]
+FE_STACK = ("dolfinx", "petsc4py", "slepc4py", "ufl", "basix", "ffcx")
+AUDIT = (
+    "import sys\n"
+    "from flexcreep.cli import main\n"
+    "rc = main(sys.argv[1:])\n"
+    f"loaded = sorted({{m.split('.')[0] for m in sys.modules}} & set({FE_STACK!r}))\n"
+    "print('FE stack loaded:', loaded)\n"
+    "sys.exit(rc or (3 if loaded else 0))\n"
+)
+
+
+@pytest.mark.parametrize("command", ["validate", "explain"])
+@pytest.mark.parametrize("scene", [None, "demos/hot_two_link.toml", "demos/loaded_arm.toml"])
+def test_validate_and_explain_need_no_fe_stack(command, scene):
+    """Exit 0, and none of dolfinx, ufl, basix, ffcx, petsc4py, slepc4py in sys.modules."""
+    args = [command] + ([str(ROOT / scene)] if scene else [])
+    result = subprocess.run([sys.executable, "-c", AUDIT, *args], capture_output=True, text=True, cwd=ROOT)
+    assert result.returncode == 0, result.stdout[-2000:] + result.stderr[-2000:]
+    assert "FE stack loaded: []" in result.stdout
+
+
+def test_every_expression_and_motion_is_parsed_once(monkeypatch):
+    """Validating and building the two-link arm (a prescribed shoulder, a sprung elbow) and the
+    loaded arm (expressions of loads and torques): flexcreep.expressions.parse runs once per
+    expression field, however often validation and the builder ask for it."""
+    calls = []
+    real = motion.parse
+    monkeypatch.setattr(motion, "parse", lambda text, field, *a, **k: calls.append(field) or real(text, field, *a, **k))
+    for demo in ("two_link_arm", "loaded_arm"):
+        motion._parsed.cache_clear()
+        motion._prescribed.cache_clear()
+        calls.clear()
+        build(schema.load(ROOT / "demos" / f"{demo}.toml"))
+        assert calls and len(calls) == len(set(calls)), calls
+
+
+def test_a_temperature_file_is_read_once(tmp_path, monkeypatch):
+    """The default arm with a temperature file: validation and the builder read it once (meshio.read
+    counted), and a changed file is read again."""
+    import meshio
+
+    path = write_sample(tmp_path / "T.vtu", 350.0)
+    reads = []
+    real = meshio.read
+    monkeypatch.setattr(meshio, "read", lambda *a, **k: reads.append(a[0]) or real(*a, **k))
+    overrides = ['bodies.0.temperature.kind="file"', f'bodies.0.temperature.file="{path}"',
+                 "bodies.0.temperature.field=\"T\"", "bodies.0.material.alpha=1.2e-5"]
+    build(schema.load(None, overrides))
+    assert len(reads) == 1
+    write_sample(tmp_path / "T.vtu", 360.0)
+    build(schema.load(None, overrides))
+    assert len(reads) == 2
