@@ -36,7 +36,8 @@ _TABLE_INTRO = {
     "parameters": "Named numbers, one `NAME = value` per line, that `joint.angle` and "
     "`joint.rate` may use by name (see [Expressions](#expressions)). "
     "The table itself is the field:",
-    "bodies[]": "One `[[bodies]]` entry per flexible link (exactly one in this version). "
+    "bodies[]": "One `[[bodies]]` entry per body of the tree (flexible, or rigid with "
+    "`modes.count = 0`), parents before their children. "
     "Keys directly under `[[bodies]]`:",
     "bodies[].geometry": "The undeformed link: a straight bar clamped to the joint at body "
     "x = 0, extending along +x.",
@@ -190,10 +191,12 @@ def _intro() -> list[str]:
         "- `bodies[].mesh.divisions` has as many entries as the link has dimensions: 2 for a "
         "`rectangle` (x, y), 3 for a `box` (x, y, z).",
         "- `bodies[].mesh.file` is resolved relative to the scene file and must exist.",
-        "- `bodies[].joint`: give **exactly one** of `angle` and `rate`; `angle0` is used only "
-        "with `rate`.",
-        "- `simulation.dt` must not be larger than `simulation.t_end`.",
-        "- `[[bodies]]` must hold exactly one body.",
+        "- `bodies[].joint`: give **at most one** of `angle` and `rate` (neither: a free joint, "
+        "with `angle0` its initial angle); at most one of `translation` and `slide_free = true`.",
+        "- `simulation.dt` must divide `simulation.t_end` into a whole number of steps.",
+        "- `bodies[].name`: unique, and safe as a file name; `bodies[].parent`: `ground` or an "
+        "earlier body.",
+        "- a creeping body's children attach at its `tip`.",
         "",
         "## Expressions",
         "",
