@@ -3,7 +3,10 @@
 Reference: tests/references/demo_probes/NAME.npz, written by tests/references/demo_probes.py
 from the code as it was before the change (commit ea5853a, Newton to rtol 1e-12).
 Tolerance: every stored column to 1e-10 of its peak |value| (a vector component that is
-round-off, below 1e-6 of its vector's peak, to 1e-16 of that peak: column_scales).
+round-off, below 1e-6 of its vector's peak, to 1e-16 of that peak: column_scales). The
+references were computed with dolfinx 0.5.2 (Debian 12); on another stack (Debian 13's
+0.9) every column is held to the cross-version tolerance of tests/test_cross_version.py,
+1e-8 of the peak of its vector.
 Columns renamed since are mapped by RENAMED; a column that is new is not compared.
 """
 
@@ -13,7 +16,10 @@ import numpy as np
 import pytest
 from references.demo_probes import STORE, column_scales, demo_names, run_demo
 
-RTOL = 1e-10
+from flexcreep.fem._compat import DOLFINX_VERSION
+
+SAME_STACK = DOLFINX_VERSION.startswith("0.5.")  # the references' own
+RTOL = 1e-10 if SAME_STACK else 1e-8
 # The single-link demos' columns took the tree's names, prefixed by the body (issue 14).
 _LINK = {c: f"link_{c}" for c in ("tip_ux", "tip_uy", "joint_torque", "joint_Fx", "joint_Fy", "joint_work",
                                   "creep_p_max")}
@@ -33,7 +39,7 @@ def test_demo_probes_equal_the_stored_references(name, tmp_path):
     header, now = run_demo(name, tmp_path)
     assert now.shape[0] == data.shape[0], f"{name}: {now.shape[0]} rows, stored {data.shape[0]}"
     rename = RENAMED.get(name, {})
-    scales = column_scales(columns, data)
+    scales = column_scales(columns, data, floor=1e-6 if SAME_STACK else 1.0)
     for i, column in enumerate(columns):
         current = rename.get(column, column)
         assert current in header, f"{name}: stored column {column!r} is missing (now {header})"

@@ -27,8 +27,10 @@ def read_msh(path: Path, comm: MPI.Comm, gdim: int):
     """
     import gmsh
 
+    from flexcreep.fem.mesh import start_gmsh
+
     def open_msh():
-        gmsh.initialize()
+        start_gmsh(gmsh)
         gmsh.option.setNumber("General.Terminal", 0)
         try:
             gmsh.open(str(path))

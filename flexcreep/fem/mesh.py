@@ -103,6 +103,19 @@ class LinkMesh:
     path: Path
 
 
+def start_gmsh(gmsh) -> None:
+    """``gmsh.initialize()`` that leaves SIGINT alone: gmsh 4.13 (Debian 13) sets it to the default
+    in initialize and, keeping the old handler in a local, never restores it, so a run would die
+    of Ctrl-C instead of ending as interrupted (io.interrupt); 4.8 has no such argument (its
+    import takes SIGINT, which io.interrupt.install handles). Feature detection, not versions."""
+    import inspect
+
+    if "interruptible" in inspect.signature(gmsh.initialize).parameters:
+        gmsh.initialize(interruptible=False)
+    else:
+        gmsh.initialize()
+
+
 def msh_path(geometry: LinkGeometry, spec: MeshSpec) -> Path:
     """The ``.msh`` file for a geometry and spec: a user file, or a cache entry named by content."""
     if spec.file is not None:
@@ -144,7 +157,7 @@ def check_msh(path: Path, geometry: LinkGeometry, field: str) -> int:
             f.read(1)
     except OSError as err:
         raise ValueError(f"{name} cannot be read: {err.strerror}") from None
-    gmsh.initialize()
+    start_gmsh(gmsh)
     try:
         gmsh.option.setNumber("General.Terminal", 0)
         try:
@@ -212,7 +225,7 @@ def _write_msh(build, dim: int, path: Path) -> None:
     """``build(gmsh)`` defines the model (with its physical groups); mesh it and write it."""
     import gmsh
 
-    gmsh.initialize()
+    start_gmsh(gmsh)
     try:
         gmsh.option.setNumber("General.Terminal", 0)
         gmsh.model.add("flexcreep")

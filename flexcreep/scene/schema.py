@@ -703,7 +703,7 @@ def _validate_load(raw, where: str, body: dict, parameters: dict) -> dict:
                 expr = parse_time_expression(text, parameters, f"{where}.{key}[{c}]")
             except ValueError as err:
                 raise SceneError(str(err)) from None
-            if planar and c in out_of_plane and expr != 0:
+            if planar and c in out_of_plane and not expr.is_zero:  # sympy 1.13: Float(0.0) != 0
                 raise SceneError(f"{where}.{key}[{c}] = {text!r}: a 2-D body (geometry.kind = 'rectangle') "
                                  f"takes no {key} component {'xyz'[c]} (out of its plane); use 0")
     return load

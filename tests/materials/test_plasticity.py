@@ -311,7 +311,8 @@ def test_tresca_return_is_admissible_and_its_tangent_exact(eps, pre, curve, mode
     assert np.isfinite(r.stress).all() and np.isfinite(r.tangent).all()
     F = tresca_yield_function(r.stress, r.p, hardening, full)[0]
     assert F <= 1e-10 * SY and (not r.yielding[0] or abs(F) <= 1e-10 * SY)
-    assert np.sum(r.stress * r.plastic_strain_increment) >= -1e-9 * SY * np.abs(r.plastic_strain_increment).sum()
+    # ≥ 0 up to the round-off of Δε_p = D⁻¹(σ_tr − σ), ~1e-15 |σ|/E, times |σ|
+    assert np.sum(r.stress * r.plastic_strain_increment) >= -1e-13 * np.abs(r.stress).max() ** 2 / E
     if curve and np.min(np.abs(r.p[0] - np.array([0.0, 0.004, 0.1]))) < 1e-7:
         return
     h = 1e-9

@@ -63,13 +63,13 @@ def run_demo(name: str, out: Path):
     return list(header), data[rows]
 
 
-def column_scales(columns: list[str], data: np.ndarray) -> np.ndarray:
-    """Per column the peak |value|, floored at 1e-6 of the peak of the vector it is a
+def column_scales(columns: list[str], data: np.ndarray, floor: float = 1e-6) -> np.ndarray:
+    """Per column the peak |value|, floored at ``floor`` times the peak of the vector it is a
     component of (B_tip_u*, B_joint_F*): a component that is round-off of its vector (the
     axial reaction of a link held still) is measured against the vector."""
     peaks = np.abs(data).max(axis=0)
     vector = [re.sub(r"_(tip_u|joint_F)[xyz]$", r"_\1", c) for c in columns]
-    return np.array([max(peaks[i], 1e-6 * max(peaks[j] for j, v in enumerate(vector) if v == vector[i]))
+    return np.array([max(peaks[i], floor * max(peaks[j] for j, v in enumerate(vector) if v == vector[i]))
                      for i in range(len(columns))])
 
 
