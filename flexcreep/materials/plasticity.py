@@ -156,6 +156,12 @@ class ReturnResult:
     creep_increment: np.ndarray | None = None  # Δc (N,) of a creep–plasticity update
 
 
+def _per_point(stress, *values):
+    """Stresses as (N, ncomp) and each of ``values`` (scalars or per point) as an (N,) array."""
+    stress = np.atleast_2d(np.asarray(stress, dtype=float))
+    return stress, [np.broadcast_to(np.asarray(v, dtype=float), (len(stress),)) for v in values]
+
+
 def _relative_norm(xi: np.ndarray) -> np.ndarray:
     """|ξ| of stress-like Voigt vectors (shear entries counted twice)."""
     return np.sqrt(np.sum(xi[:, :3] ** 2, axis=1) + 2.0 * np.sum(xi[:, 3:] ** 2, axis=1))
@@ -173,11 +179,8 @@ def von_mises_return(stress_trial, p_n, backstress_n, G, K, hardening: Hardening
                      T=None) -> ReturnResult:
     """Radial return from trial stresses (N, ncomp) with shear modulus G and bulk modulus K
     [Pa] (scalars or per point); see the module docstring for the equations."""
-    sigma_tr = np.atleast_2d(np.asarray(stress_trial, dtype=float))
+    sigma_tr, (G, K, p_n) = _per_point(stress_trial, G, K, p_n)
     N = len(sigma_tr)
-    G = np.broadcast_to(np.asarray(G, dtype=float), (N,))
-    K = np.broadcast_to(np.asarray(K, dtype=float), (N,))
-    p_n = np.broadcast_to(np.asarray(p_n, dtype=float), (N,))
     beta_n = np.broadcast_to(np.asarray(backstress_n, dtype=float), sigma_tr.shape)
     Hk = hardening.kinematic
     sy0 = hardening.initial_yield(T, N)
@@ -322,12 +325,8 @@ def creep_plastic_return(stress_trial, p_n, c_n, G, K, hardening: Hardening | No
     if hardening is not None and hardening.kinematic:
         raise ValueError(f"{hardening.name}.kinematic = {hardening.kinematic} is not allowed with creep: creep "
                          "and plasticity share one local solve with isotropic hardening")
-    sigma_tr = np.atleast_2d(np.asarray(stress_trial, dtype=float))
+    sigma_tr, (G, K, p_n, c_n) = _per_point(stress_trial, G, K, p_n, c_n)
     N = len(sigma_tr)
-    G = np.broadcast_to(np.asarray(G, dtype=float), (N,))
-    K = np.broadcast_to(np.asarray(K, dtype=float), (N,))
-    p_n = np.broadcast_to(np.asarray(p_n, dtype=float), (N,))
-    c_n = np.broadcast_to(np.asarray(c_n, dtype=float), (N,))
     s = tensors.deviator(sigma_tr, model)
     norm = _relative_norm(s)
     q = math.sqrt(1.5) * norm
@@ -443,11 +442,8 @@ def tresca_return(stress_trial, p_n, backstress_n, G, K, hardening: Hardening, m
     if hardening.kinematic:
         raise ValueError(f"{hardening.name}.kinematic = {hardening.kinematic} is not allowed with the Tresca "
                          "criterion: only isotropic hardening")
-    sigma_tr = np.atleast_2d(np.asarray(stress_trial, dtype=float))
+    sigma_tr, (G, K, p_n) = _per_point(stress_trial, G, K, p_n)
     N = len(sigma_tr)
-    G = np.broadcast_to(np.asarray(G, dtype=float), (N,))
-    K = np.broadcast_to(np.asarray(K, dtype=float), (N,))
-    p_n = np.broadcast_to(np.asarray(p_n, dtype=float), (N,))
     sy0 = hardening.initial_yield(T, N)
     trial, axes = _principal(sigma_tr, model)
     sy = hardening.yield_stress(p_n, sy0)[0]
