@@ -54,6 +54,7 @@ COMMON_PKGS=(
     python3 python3-venv python3-pip
     python3-dolfinx-real python3-petsc4py-real python3-slepc4py-real
     python3-gmsh python3-mpi4py python3-scipy python3-matplotlib python3-sympy python3-pytest
+    python3-pytest-xdist   # the serial test tier on every core (scripts/test.sh)
     python3-meshio python3-h5py
     python3-numba          # the compiled time step (flexcreep/multibody/compiled.py)
     libegl1 libegl-mesa0   # headless OpenGL (EGL) for the vtk wheel under pyvista: the pictures

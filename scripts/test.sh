@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # flexcreep test suite: set-up, then two tiers.
-#   serial tier : pytest -q tests [ARGS...]          (ARGS go to this tier only, e.g.
-#                 -m "not slow" to skip the long tests)
+#   serial tier : pytest -q -n W tests [ARGS...]     (one MPI rank per test; W pytest-xdist
+#                 workers, one per core, FLEXCREEP_TEST_WORKERS to change, 0 = in-process;
+#                 ARGS go to this tier only, e.g. -m "not slow" to skip the long tests)
 #   MPI tier    : mpirun -n 2 pytest -q -m mpi tests  (collective-safe tests on 2 ranks;
 #                 rank 0's output is shown, other ranks' output is shown only on failure)
 # Exits non-zero if either tier fails.  FLEXCREEP_MPI_TIMEOUT (seconds, default 1800)
@@ -19,9 +20,12 @@ fi
 VPY="$ROOT/.venv/bin/python"
 status=0
 
-echo "==================== flexcreep tests: serial tier (pytest -q tests${*:+ $*}) ===================="
+workers="${FLEXCREEP_TEST_WORKERS:-$(nproc)}"
+[[ "$workers" =~ ^[0-9]+$ ]] || { echo "FLEXCREEP_TEST_WORKERS='$workers' is not allowed: need a whole number (0 = no workers)" >&2; exit 2; }
+echo "==================== flexcreep tests: serial tier (pytest -q -n $workers tests${*:+ $*}) ===================="
 set +e
-"$VPY" -m pytest -q tests "$@"
+# Files go whole to one worker (--dist loadfile), so a module's expensive fixture runs once.
+"$VPY" -m pytest -q -n "$workers" --dist loadfile tests "$@"
 rc=$?
 set -e
 case "$rc" in
