@@ -119,9 +119,10 @@ class GeneralizedAlpha:
         the round-off floor of those products, where it is larger: see _roundoff), or when a
         correction no longer changes q̈ (the residual is at round-off).
 
-        A system's Jacobian may be approximate (a tree's omits how its inertia terms vary
-        with the configuration and the rates), which on hard steps (a free joint started
-        against a spring, many modes) can slow Newton down or make it diverge. When an
+        A system's Jacobian may be approximate (a tree with nodal bodies, K_σ or applied
+        loads omits how its inertia terms vary with the configuration and the rates), which
+        on hard steps (a free joint started against a spring, many modes) can slow Newton
+        down or make it diverge. When an
         iteration reduces |R| by less than ``CONTRACTION`` (or increases it), Newton goes
         on from the best iterate with the finite-difference Jacobian of the whole residual
         there (n more residual evaluations), and halves its steps while |R| still grows

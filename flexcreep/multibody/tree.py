@@ -56,6 +56,7 @@ from flexcreep.multibody.loads import AppliedLoad, LoadState
 from flexcreep.multibody.motion import PrescribedAngle
 from flexcreep.multibody.reduced_body import ReducedBody
 from flexcreep.multibody.system import ProbeState, quadratic_eigenvalues
+from flexcreep.multibody.tree_jacobian import exact_jacobian_applies, tree_jacobians
 
 _Z = np.array([0.0, 0.0, 1.0])
 _I3 = np.eye(3)
@@ -95,7 +96,21 @@ def elastic_rotation(phi: FloatArray, dphi: FloatArray) -> tuple[FloatArray, Flo
     this runs once per attachment and residual, where numpy's per-call cost dominates."""
     x, y, z = cast("list[float]", phi.tolist())
     dx, dy, dz = cast("list[float]", dphi.tolist())
-    x2 = x * x + y * y + z * z
+    c, a, b, da, db = elastic_coefficients(x * x + y * y + z * z)
+    P = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+    PP = np.array([[-y * y - z * z, x * y, x * z], [x * y, -x * x - z * z, y * z], [x * z, y * z, -x * x - y * y]])
+    tx, ty, tz = y * dz - z * dy, z * dx - x * dz, x * dy - y * dx  # φ × φ̇
+    ux, uy, uz = y * tz - z * ty, z * tx - x * tz, x * ty - y * tx  # φ × (φ × φ̇)
+    vx, vy, vz = dy * tz - dz * ty, dz * tx - dx * tz, dx * ty - dy * tx  # φ̇ × (φ × φ̇)
+    s = x * dx + y * dy + z * dz
+    bias = np.array(
+        [s * (da * tx + db * ux) + b * vx, s * (da * ty + db * uy) + b * vy, s * (da * tz + db * uz) + b * vz]
+    )
+    return _I3 + c * P + a * PP, _I3 + a * P + b * PP, bias
+
+
+def elastic_coefficients(x2: float) -> tuple[float, float, float, float, float]:
+    """sin x/x, a, b, a'(x)/x and b'(x)/x of the exponential map at x² = |φ|² (elastic_rotation)."""
     if x2 < 1e-2:
         c = 1.0 - x2 / 6 * (1.0 - x2 / 20 * (1.0 - x2 / 42))
         a = 0.5 - x2 / 24 * (1.0 - x2 / 30 * (1.0 - x2 / 56))
@@ -108,16 +123,7 @@ def elastic_rotation(phi: FloatArray, dphi: FloatArray) -> tuple[FloatArray, Flo
         c, a, b = sr / r, (1.0 - cr) / x2, (r - sr) / (x2 * r)
         da = (r * sr - 2.0 * (1.0 - cr)) / (x2 * x2)  # a'(x) / x
         db = (1.0 - cr) / (x2 * x2) - 3.0 * (r - sr) / (x2 * x2 * r)  # b'(x) / x
-    P = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
-    PP = np.array([[-y * y - z * z, x * y, x * z], [x * y, -x * x - z * z, y * z], [x * z, y * z, -x * x - y * y]])
-    tx, ty, tz = y * dz - z * dy, z * dx - x * dz, x * dy - y * dx  # φ × φ̇
-    ux, uy, uz = y * tz - z * ty, z * tx - x * tz, x * ty - y * tx  # φ × (φ × φ̇)
-    vx, vy, vz = dy * tz - dz * ty, dz * tx - dx * tz, dx * ty - dy * tx  # φ̇ × (φ × φ̇)
-    s = x * dx + y * dy + z * dz
-    bias = np.array(
-        [s * (da * tx + db * ux) + b * vx, s * (da * ty + db * uy) + b * vy, s * (da * tz + db * uz) + b * vz]
-    )
-    return _I3 + c * P + a * PP, _I3 + a * P + b * PP, bias
+    return c, a, b, da, db
 
 
 def spring_damper(
@@ -287,6 +293,7 @@ class Tree:
         self._zeros3 = (np.zeros(3),) * 3
         self._axis_squares = [(skew(b.joint.axis), np.outer(b.joint.axis, b.joint.axis) - _I3) for b in bodies]
         self._stiffening = any(terms.stiffens for terms in self.terms)
+        self.exact_jacobian = exact_jacobian_applies(self)  # ∂R/∂q, ∂R/∂u by multibody.tree_jacobian
 
     # -- kinematics -----------------------------------------------------------------------
     def kinematics(self, t: float, q: FloatArray, u: FloatArray) -> list[Kinematics]:
@@ -389,10 +396,12 @@ class Tree:
         M = np.zeros((self.n, self.n))
         Cu = np.zeros((self.n, self.n))
         Kq = np.zeros((self.n, self.n))
-        # The Coriolis block 2∫Φᵀω̃Φ dm of ∂R/∂u: exact where every joint is prescribed (one
-        # Newton iteration for a single link). With free coordinates the iteration matrix lacks
-        # their larger couplings anyway, and the block alone was measured to cost iterations
-        # (branching_tree 3.9 -> 4.3 per step), so it is left out there.
+        # ∂R/∂u and ∂R/∂q: exact (multibody.tree_jacobian) where every body is modal, without
+        # K_σ or applied loads (self.exact_jacobian). Otherwise the blocks below: the inertia
+        # terms' dependence on q and u left out, the Coriolis block 2∫Φᵀω̃Φ dm of ∂R/∂u
+        # kept where every joint is prescribed (with free coordinates the iteration matrix
+        # lacks their larger couplings anyway, and the block alone was measured to cost
+        # iterations: branching_tree 3.9 -> 4.3 per step).
         gyroscopic = not self.joint_index and not self.slide_index
         frames: list[tuple[FrameMotion, FloatArray]] = []
         own_loads: list[JointLoads] = []
@@ -441,6 +450,8 @@ class Tree:
             idx = self._modal_slice[j]
             R[idx] += C @ u[idx]
             Cu[idx, idx] += C
+        if self.exact_jacobian:
+            Cu, Kq = tree_jacobians(self, t, q, u, udot)
         return R, M, Cu, Kq
 
     @staticmethod

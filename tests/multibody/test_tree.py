@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -14,7 +15,7 @@ from flexcreep.multibody.integrators import GeneralizedAlpha
 from flexcreep.multibody.motion import PrescribedAngle
 from flexcreep.multibody.reduced_body import ReducedBody
 from flexcreep.multibody.system import SwingingLink
-from flexcreep.multibody.tree import FreeSlide, Joint, Tree, TreeBody, elastic_rotation
+from flexcreep.multibody.tree import FreeSlide, Joint, Tree, TreeBody, central_jacobian, elastic_rotation
 
 G = 9.81
 
@@ -419,3 +420,62 @@ def test_pendulum_on_a_free_sprung_cart():
     error = max(np.abs(ours_x - ref[0]).max(), np.abs(ours_th - ref[1]).max())
     print(f"pendulum on a sprung cart: max deviation {error:.2e} (m, rad); cart range {np.ptp(ours_x):.3f} m")
     assert error < 5e-5
+
+
+def damped_flexible_double_pendulum():
+    """flexible_double_pendulum with a damped elbow and structural damping on both bodies."""
+    tree = flexible_double_pendulum()
+    n = tree.bodies[0].body.n_modes
+    damping = 0.02 * np.eye(n) + 0.01
+    elbow = tree.bodies[1]
+    return Tree(
+        [
+            replace(tree.bodies[0], damping=damping),
+            replace(elbow, joint=replace(elbow.joint, damping=0.4), damping=damping),
+        ],
+        tree.gravity,
+    )
+
+
+@pytest.mark.parametrize("make", [damped_flexible_double_pendulum, spatial_flexible_double_pendulum])
+def test_tree_jacobian_is_the_derivative_of_the_residual(make):
+    """The residual's ∂R/∂q and ∂R/∂u (multibody.tree_jacobian: the configuration and rate
+    dependence of every inertia term included) equal central differences of R (step 1e-6,
+    truncation ~1e-10) to 1e-6 of their largest entry, on random states of a planar tree
+    (damped joint, structural damping) and a spatial one (skew axes, 3-D slopes across the
+    exponential map's series switch, a free slide)."""
+    tree = make()
+    assert tree.exact_jacobian
+    rng = np.random.default_rng(8)
+    for _ in range(3):
+        q, u, udot = rng.normal(size=tree.n) * 0.4, rng.normal(size=tree.n), rng.normal(size=tree.n)
+        t = float(rng.uniform())
+        _, _, C, K = tree.residual(t, q, u, udot)
+        K_fd = central_jacobian(lambda x: tree.residual(t, x, u, udot)[0], q, 1e-6)
+        C_fd = central_jacobian(lambda v: tree.residual(t, q, v, udot)[0], u, 1e-6)
+        np.testing.assert_allclose(K, K_fd, rtol=0, atol=1e-6 * np.abs(K_fd).max())
+        np.testing.assert_allclose(C, C_fd, rtol=0, atol=1e-6 * np.abs(C_fd).max())
+
+
+@pytest.mark.parametrize("make", [damped_flexible_double_pendulum, spatial_flexible_double_pendulum])
+def test_exact_tree_jacobian_gives_newton_one_correction_per_step(make):
+    """With the exact Jacobian, generalized-α's Newton (rtol 1e-10) converges from its
+    predictor in one correction on every step of 0.3 s of a swinging free tree (2 residual
+    evaluations per step: quadratic convergence), where the inertia-only Jacobian needs more;
+    both give the same motion (1e-9 of the angles)."""
+    q0 = np.zeros(make().n)
+    q0[:2], q0[-6:] = [0.9, -0.5], 0.04
+    runs = []
+    for exact in (True, False):
+        tree = make()
+        tree.exact_jacobian = exact
+        ga = GeneralizedAlpha(0.9, 1e-3)
+        s = ga.initial_state(tree, 0.0, q0, np.zeros(tree.n))
+        corrections = []
+        for _ in range(300):
+            s = ga.step(tree, s)
+            corrections.append(ga.iterations)
+        runs.append((s.q[:2], max(corrections)))
+    (angles, exact_corrections), (reference, approximate_corrections) = runs
+    assert exact_corrections == 1 < approximate_corrections
+    np.testing.assert_allclose(angles, reference, rtol=0, atol=1e-9)
