@@ -122,12 +122,12 @@ class GeneralizedAlpha:
         A system's Jacobian may be approximate (a tree with nodal bodies, K_σ or applied
         loads omits how its inertia terms vary with the configuration and the rates), which
         on hard steps (a free joint started against a spring, many modes) can slow Newton
-        down or make it diverge. When an
-        iteration reduces |R| by less than ``CONTRACTION`` (or increases it), Newton goes
-        on from the best iterate with the finite-difference Jacobian of the whole residual
-        there (n more residual evaluations), and halves its steps while |R| still grows
-        along it: quadratic convergence wherever the equations are smooth, at no cost on
-        the steps that do not need it."""
+        down or make it diverge. When an iteration reduces |R| by less than
+        ``CONTRACTION`` (or increases it), Newton goes on from the best iterate with the
+        finite-difference Jacobian of the whole residual there (n more residual
+        evaluations), and halves its steps while |R| still grows along it: quadratic
+        convergence wherever the equations are smooth, at no cost on the steps that do not
+        need it."""
         tolerance: float | None = None
         exact: FloatArray | None = None
         exact_at: FloatArray | None = None
