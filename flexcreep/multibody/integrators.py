@@ -124,10 +124,10 @@ class GeneralizedAlpha:
         on hard steps (a free joint started against a spring, many modes) can slow Newton
         down or make it diverge. When an iteration reduces |R| by less than
         ``CONTRACTION`` (or increases it), Newton goes on from the best iterate with the
-        finite-difference Jacobian of the whole residual there (n more residual
-        evaluations), and halves its steps while |R| still grows along it: quadratic
-        convergence wherever the equations are smooth, at no cost on the steps that do not
-        need it."""
+        exact Jacobian there (``system.exact_linearisation``, a modal tree's) or else the
+        finite-difference one of the whole residual (n more residual evaluations), and
+        halves its steps while |R| still grows along it: quadratic convergence wherever the
+        equations are smooth, at no cost on the steps that do not need it."""
         tolerance: float | None = None
         exact: FloatArray | None = None
         exact_at: FloatArray | None = None
@@ -150,10 +150,10 @@ class GeneralizedAlpha:
                 slow = norm > CONTRACTION * best_norm
                 best_norm, best, R_best, step = norm, qdd, R, 1.0
                 if slow:  # (re)linearise here
-                    exact, exact_at = _difference_jacobian(system, t, states, qdd, R, delta), qdd
+                    exact, exact_at = _linearisation(system, t, states, qdd, R, delta, iteration_matrix), qdd
                 delta = solve_linear(exact if exact is not None else iteration_matrix(Mq, Cv, Kq), R)
             elif exact_at is not best:  # |R| grew: back to the best iterate, linearised there
-                exact, exact_at = _difference_jacobian(system, t, states, best, R_best, delta), best
+                exact, exact_at = _linearisation(system, t, states, best, R_best, delta, iteration_matrix), best
                 delta = solve_linear(exact, R_best)
             else:  # |R| grew even along the exact Newton direction: backtrack
                 step *= 0.5
@@ -204,6 +204,26 @@ def solve_linear(A: FloatArray, b: FloatArray) -> FloatArray:
         solution: FloatArray = scipy.sparse.linalg.splu(scipy.sparse.csc_matrix(A)).solve(b)
         return solution
     return np.linalg.solve(A, b)  # type: ignore[return-value, unused-ignore]
+
+
+def _linearisation(
+    system: SecondOrderSystem,
+    t: float,
+    states: States,
+    qdd: FloatArray,
+    R: FloatArray,
+    correction: FloatArray,
+    iteration_matrix: IterationMatrix,
+) -> FloatArray:
+    """dR/dq̈ along the step's affine map at q̈: from the system's exact linearisation where
+    it has one (a modal tree: Tree.exact_linearisation), else by finite differences."""
+    exact = getattr(system, "exact_linearisation", None)
+    if exact is not None:
+        q, v = states(qdd)
+        matrices = exact(t, q, v, qdd)
+        if matrices is not None:
+            return iteration_matrix(*matrices)
+    return _difference_jacobian(system, t, states, qdd, R, correction)
 
 
 def _difference_jacobian(

@@ -293,7 +293,12 @@ class Tree:
         self._zeros3 = (np.zeros(3),) * 3
         self._axis_squares = [(skew(b.joint.axis), np.outer(b.joint.axis, b.joint.axis) - _I3) for b in bodies]
         self._stiffening = any(terms.stiffens for terms in self.terms)
-        self.exact_jacobian = exact_jacobian_applies(self)  # ∂R/∂q, ∂R/∂u by multibody.tree_jacobian
+        # whether residual() gives the exact ∂R/∂q, ∂R/∂u (multibody.tree_jacobian) on every
+        # call: Newton then converges quadratically, but in Python the Jacobian costs ~4.5
+        # residuals, more than the iterations it saves; off, Newton takes it only where it
+        # contracts slowly (exact_linearisation)
+        self.exact_jacobian = False
+        self._exact_applies = exact_jacobian_applies(self)
 
     # -- kinematics -----------------------------------------------------------------------
     def kinematics(self, t: float, q: FloatArray, u: FloatArray) -> list[Kinematics]:
@@ -396,8 +401,8 @@ class Tree:
         M = np.zeros((self.n, self.n))
         Cu = np.zeros((self.n, self.n))
         Kq = np.zeros((self.n, self.n))
-        # ∂R/∂u and ∂R/∂q: exact (multibody.tree_jacobian) where every body is modal, without
-        # K_σ or applied loads (self.exact_jacobian). Otherwise the blocks below: the inertia
+        # ∂R/∂u and ∂R/∂q: exact (multibody.tree_jacobian) where self.exact_jacobian asks for
+        # them. Otherwise the blocks below: the inertia
         # terms' dependence on q and u left out, the Coriolis block 2∫Φᵀω̃Φ dm of ∂R/∂u
         # kept where every joint is prescribed (with free coordinates the iteration matrix
         # lacks their larger couplings anyway, and the block alone was measured to cost
@@ -450,9 +455,22 @@ class Tree:
             idx = self._modal_slice[j]
             R[idx] += C @ u[idx]
             Cu[idx, idx] += C
-        if self.exact_jacobian:
+        if self.exact_jacobian and self._exact_applies:
             Cu, Kq = tree_jacobians(self, t, q, u, udot)
         return R, M, Cu, Kq
+
+    def exact_linearisation(
+        self, t: float, q: FloatArray, u: FloatArray, udot: FloatArray
+    ) -> tuple[FloatArray, FloatArray, FloatArray] | None:
+        """The exact (∂R/∂u̇, ∂R/∂u, ∂R/∂q) at (t, q, u, u̇) (multibody.tree_jacobian), or None
+        where it does not cover the tree (nodal bodies, K_σ, applied loads): what Newton
+        takes where it contracts slowly (GeneralizedAlpha._newton) in place of n residual
+        evaluations of finite differences."""
+        if not self._exact_applies:
+            return None
+        M = self.residual(t, q, u, udot)[1]
+        C, K = tree_jacobians(self, t, q, u, udot)
+        return M, C, K
 
     @staticmethod
     def _minus_applied(

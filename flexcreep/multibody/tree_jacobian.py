@@ -46,7 +46,7 @@ def exact_jacobian_applies(tree: Tree) -> bool:
 
 def crossed(a: FloatArray, b: FloatArray) -> FloatArray:
     """a × b over the first axis (length 3), the other axes broadcast."""
-    return np.stack([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
 
 
 def skews(w: FloatArray) -> FloatArray:
@@ -58,7 +58,7 @@ def skews(w: FloatArray) -> FloatArray:
 
 def _axial(X: FloatArray) -> FloatArray:
     """The axial vector of X − Xᵀ over X's first two axes."""
-    return np.stack([X[1, 2] - X[2, 1], X[2, 0] - X[0, 2], X[0, 1] - X[1, 0]])
+    return np.array([X[1, 2] - X[2, 1], X[2, 0] - X[0, 2], X[0, 1] - X[1, 0]])
 
 
 def _matvec(dA: FloatArray, x: FloatArray) -> FloatArray:
@@ -103,7 +103,7 @@ def tree_jacobians(
     tree: Tree, t: float, q: FloatArray, u: FloatArray, udot: FloatArray
 ) -> tuple[FloatArray, FloatArray]:
     """(∂R/∂u, ∂R/∂q) of Tree.residual at (t, q, u, u̇), exact (see the module docstring)."""
-    from flexcreep.multibody.tree import FreeSlide, axis_rotation, elastic_rotation
+    from flexcreep.multibody.tree import FreeSlide, axis_rotation, cross, elastic_rotation
 
     n = tree.n
     m = 2 * n
@@ -143,9 +143,9 @@ def tree_jacobians(
                 i = tree.slide_index[j]
                 k.Jv[:, i] += p.A @ joint.slide_axis
                 k.dJv[:, i] += _matvec(p.dA, joint.slide_axis)
-            w_r = np.cross(p.omega, r)
+            w_r = cross(p.omega, r)
             dw_r = crossed(p.domega, r[:, None]) + crossed(p.omega[:, None], dr)
-            k.bias = p.bias + np.cross(p.beta, r) + np.cross(p.omega, w_r) + 2.0 * np.cross(p.omega, r_rate)
+            k.bias = p.bias + cross(p.beta, r) + cross(p.omega, w_r) + 2.0 * cross(p.omega, r_rate)
             k.bias = k.bias + p.A @ zeta_accel
             k.dbias = (
                 p.dbias
@@ -181,7 +181,7 @@ def tree_jacobians(
             k.dJw = p.dJw.copy()
             k.Jw[:, idx] += p.A @ TPsi
             k.dJw[:, idx] += np.einsum("abm,bk->akm", p.dA, TPsi) + np.einsum("ab,bcm,ck->akm", p.A, dT_el, Psi)
-            k.beta = p.beta + np.cross(p.omega, w_el) + p.A @ bias_el
+            k.beta = p.beta + cross(p.omega, w_el) + p.A @ bias_el
             k.dbeta = (
                 p.dbeta
                 + crossed(p.domega, w_el[:, None])
@@ -209,11 +209,11 @@ def tree_jacobians(
             k.dJw[:, tree.joint_index[j]] += daxis
         k.dbeta = (
             k.dbeta
-            + np.outer(np.cross(k.omega, axis), drate)
+            + np.outer(cross(k.omega, axis), drate)
             + rate * (crossed(k.domega, axis[:, None]) + crossed(k.omega[:, None], daxis))
             + accel * daxis
         )
-        k.beta = k.beta + rate * np.cross(k.omega, axis) + accel * axis
+        k.beta = k.beta + rate * cross(k.omega, axis) + accel * axis
         k.domega = k.domega + np.outer(axis, drate) + rate * daxis
         k.omega = k.omega + rate * axis
         Rj = axis_rotation(joint.axis, theta, tree._axis_squares[j])

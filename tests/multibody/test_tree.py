@@ -11,7 +11,7 @@ from references.spatial import rigid_spatial_pendulum_reference, rotation_taking
 from scipy.integrate import solve_ivp
 from test_floating_frame import GRAVITY, PHI, X, eta, point_mass_body
 
-from flexcreep.multibody.integrators import GeneralizedAlpha
+from flexcreep.multibody.integrators import GeneralizedAlpha, _difference_jacobian, _linearisation
 from flexcreep.multibody.motion import PrescribedAngle
 from flexcreep.multibody.reduced_body import ReducedBody
 from flexcreep.multibody.system import SwingingLink
@@ -445,7 +445,7 @@ def test_tree_jacobian_is_the_derivative_of_the_residual(make):
     (damped joint, structural damping) and a spatial one (skew axes, 3-D slopes across the
     exponential map's series switch, a free slide)."""
     tree = make()
-    assert tree.exact_jacobian
+    tree.exact_jacobian = True
     rng = np.random.default_rng(8)
     for _ in range(3):
         q, u, udot = rng.normal(size=tree.n) * 0.4, rng.normal(size=tree.n), rng.normal(size=tree.n)
@@ -479,3 +479,27 @@ def test_exact_tree_jacobian_gives_newton_one_correction_per_step(make):
     (angles, exact_corrections), (reference, approximate_corrections) = runs
     assert exact_corrections == 1 < approximate_corrections
     np.testing.assert_allclose(angles, reference, rtol=0, atol=1e-9)
+
+
+def test_newton_relinearises_a_modal_tree_with_its_exact_jacobian():
+    """Where Newton contracts slowly it relinearises (GeneralizedAlpha._newton): a modal tree
+    gives the exact matrices (Tree.exact_linearisation), one Jacobian in place of n residual
+    evaluations; along the step's affine map q̈ → (q, q̇) they equal the forward-difference
+    Jacobian of the residual to 1e-6 of its largest entry (spatial tree, random state)."""
+    tree = spatial_flexible_double_pendulum()
+    rng = np.random.default_rng(5)
+    q, u, qdd = rng.normal(size=tree.n) * 0.4, rng.normal(size=tree.n), rng.normal(size=tree.n)
+    ga = GeneralizedAlpha(0.8, 1e-3)
+    c = (1 - ga.alpha_f) / (1 - ga.alpha_m)
+    dq, dv = ga.dt**2 * ga.beta * c, ga.dt * ga.gamma * c
+
+    def states(a):
+        return q + dq * (a - qdd), u + dv * (a - qdd)
+
+    def iteration_matrix(M, C, K):
+        return M + dv * C + dq * K
+
+    R = tree.residual(0.2, q, u, qdd)[0]
+    exact = _linearisation(tree, 0.2, states, qdd, R, np.ones(tree.n), iteration_matrix)
+    differenced = _difference_jacobian(tree, 0.2, states, qdd, R, np.ones(tree.n))
+    np.testing.assert_allclose(exact, differenced, rtol=0, atol=1e-6 * np.abs(differenced).max())
