@@ -9,7 +9,10 @@ A benchmark, not a test: it measures, prints aligned tables, and writes
 
 1. Per-step cost (µs/step of the time loop, probes included) of demos/two_link_arm.toml and
    demos/branching_tree.toml on the scenes' meshes and on meshes 4× finer in each direction,
-   and against the number of modes per body: the mesh never enters the time loop.
+   and against the number of modes per body: the mesh never enters the time loop. Each run
+   also counts the residual evaluations per step, and the two-link arm runs once more with
+   the exact tree Jacobian on every Newton iteration (Tree.exact_jacobian) instead of the
+   inertia-only iteration matrix.
 2. Work-precision of the two-link arm (a free elbow: its angle is an unknown of the
    dynamics): forearm angle and tip deflection error against a converged reference
    (small step, many modes), over the time step and the number of modes.
@@ -19,6 +22,8 @@ from __future__ import annotations
 
 import sys
 import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -31,6 +36,7 @@ from benchmarks.core import COMM, NO_FILES, banner, bench_args, finish, plt, tab
 from benchmarks.spin_up import on_grid  # noqa: E402
 from flexcreep.coupling.run import run  # noqa: E402
 from flexcreep.io.probes import read_csv  # noqa: E402
+from flexcreep.multibody.tree import Tree  # noqa: E402
 from flexcreep.scene.builder import build  # noqa: E402
 from flexcreep.scene.schema import load  # noqa: E402
 
@@ -39,7 +45,7 @@ TREE = ROOT / "demos" / "branching_tree.toml"
 SCENE_MESHES = {ARM: [(16, 2), (12, 2)], TREE: [(20, 2), (10, 1), (10, 1)]}
 FULL = {
     "step_t_end": 0.5,
-    "step_modes": (2, 4, 8),
+    "step_modes": (4, 8),
     "refine": 4,
     "t_end": 1.0,
     "ref": {"modes": 8, "dt": 3.125e-5},
@@ -61,16 +67,37 @@ QUICK = {
 }
 
 
-def run_tree(scene: Path, modes: int, dt: float, t_end: float, refine: int = 1) -> dict:
-    """One run() of a tree scene with every body at ``modes`` modes (no XDMF, no plots)."""
+@contextmanager
+def counted_residuals(exact: bool) -> Iterator[list[int]]:
+    """Count the calls of Tree.residual (a one-element list, read after the run); ``exact``:
+    every tree takes its exact Jacobian on every call (Tree.exact_jacobian)."""
+    calls = [0]
+    residual = Tree.residual
+
+    def counting(tree: Tree, *args):
+        calls[0] += 1
+        tree.exact_jacobian = exact
+        return residual(tree, *args)
+
+    Tree.residual = counting
+    try:
+        yield calls
+    finally:
+        Tree.residual = residual
+
+
+def run_tree(scene: Path, modes: int, dt: float, t_end: float, refine: int = 1, exact: bool = False) -> dict:
+    """One run() of a tree scene with every body at ``modes`` modes (no XDMF, no plots);
+    ``exact``: with the exact tree Jacobian on every Newton iteration."""
     overrides = [*NO_FILES, f"simulation.dt={dt!r}", f"simulation.t_end={t_end!r}"]
     for j, (nx, ny) in enumerate(SCENE_MESHES[scene]):
         overrides += [f"bodies.{j}.modes.count={modes}", f"bodies.{j}.mesh.divisions={[refine * nx, refine * ny]}"]
-    with tempfile.TemporaryDirectory(prefix="flexcreep-tree-") as tmp:
+    with tempfile.TemporaryDirectory(prefix="flexcreep-tree-") as tmp, counted_residuals(exact) as calls:
         summary = run(build(load(scene, overrides)), Path(tmp), COMM, progress=False)
         header, data = read_csv(Path(tmp) / "probes.csv")
     return {
         "summary": summary,
+        "residuals_per_step": calls[0] / max(summary["steps"], 1),
         "t": data[:, 0].copy(),
         "angle": data[:, header.index("forearm_angle")].copy() if "forearm_angle" in header else None,
         "tip": data[:, header.index("forearm_tip_uy")].copy() if "forearm_tip_uy" in header else None,
@@ -79,36 +106,44 @@ def run_tree(scene: Path, modes: int, dt: float, t_end: float, refine: int = 1) 
 
 def per_step_cost(cfg: dict) -> tuple[list[dict], str]:
     rows = []
-    for scene in (ARM, TREE):
-        for refine in (1, cfg["refine"]):
-            for modes in cfg["step_modes"]:
-                s = run_tree(scene, modes, 5e-4, cfg["step_t_end"], refine)["summary"]
-                rows.append(
-                    {
-                        "scene": scene.stem,
-                        "refine": refine,
-                        "modes_per_body": modes,
-                        "dofs": sum(b["dofs"] for b in s["bodies"].values()),
-                        "steps": s["steps"],
-                        "microseconds_per_step": s["microseconds_per_step"],
-                    }
-                )
+    meshes = [(scene, refine) for scene in (ARM, TREE) for refine in (1, cfg["refine"])]
+    cases = [(scene, refine, modes, False) for scene, refine in meshes for modes in cfg["step_modes"]]
+    cases += [(ARM, 1, modes, True) for modes in cfg["step_modes"]]
+    for scene, refine, modes, exact in cases:
+        r = run_tree(scene, modes, 5e-4, cfg["step_t_end"], refine, exact)
+        s = r["summary"]
+        rows.append(
+            {
+                "scene": scene.stem,
+                "refine": refine,
+                "modes_per_body": modes,
+                "jacobian": "exact" if exact else "inertia-only",
+                "dofs": sum(b["dofs"] for b in s["bodies"].values()),
+                "steps": s["steps"],
+                "microseconds_per_step": s["microseconds_per_step"],
+                "residuals_per_step": r["residuals_per_step"],
+            }
+        )
     text = table(
-        "Per-step cost of the tree time loop (dt 5e-4 s, probes recorded every step)",
-        ["scene", "mesh", "modes/body", "dofs (all bodies)", "steps", "µs/step"],
+        "Per-step cost of the tree time loop (dt 5e-4 s, probes recorded every step, Python path)",
+        ["scene", "mesh", "modes/body", "Newton's Jacobian", "dofs (all bodies)", "steps", "residuals/step", "µs/step"],
         [
             [
                 r["scene"],
                 f"{r['refine']}× scene",
                 r["modes_per_body"],
+                r["jacobian"],
                 r["dofs"],
                 r["steps"],
+                f"{r['residuals_per_step']:.2f}",
                 f"{r['microseconds_per_step']:.0f}",
             ]
             for r in rows
         ],
         f"the same modes on a mesh with {cfg['refine'] ** 2}× the elements cost the same per "
-        "step: the mesh only enters the reduction.",
+        "step: the mesh only enters the reduction. residuals/step: Tree.residual calls per "
+        "step, the initial state's included; inertia-only: the Python default, the exact "
+        "Jacobian taken only where Newton contracts slowly.",
     )
     return rows, text
 
