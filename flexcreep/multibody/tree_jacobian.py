@@ -4,7 +4,7 @@ differentiation of the recursion.
 Tree.residual's own Jacobian holds the inertia block M = ∂R/∂u̇ exactly but leaves out how
 the inertia terms vary with the configuration and the rates (the rotations A_j, partial
 velocities Jv_j, Jω_j and bias accelerations of every body, the centrifugal and Coriolis
-terms): Newton then contracts by ~1e-2 per iteration on the two-link arm. Here every
+terms): Newton then contracts only by ~0.03 per iteration on the two-link arm. Here every
 kinematic quantity of the recursion carries, besides its value, its derivatives along the
 2n directions (q, u) (a trailing axis of length 2n), and the body terms (F, M, Q of
 ModalBodyTerms, polynomials in ω, α, a_O − g, η, η̇) are differentiated in closed form:
@@ -14,11 +14,13 @@ ModalBodyTerms, polynomials in ω, α, a_O − g, η, η̇) are differentiated i
 
 The one part not in closed form is the exponential map's bias (d/dt T) φ̇ (tree.elastic_rotation)
 differentiated with respect to φ: central differences of that 3-vector (error ~1e-10 of it;
-it vanishes in planar scenes). Cost O(bodies × n × (6 + modes)²) per call, no mesh.
+it vanishes in planar scenes). Cost O(bodies × n × (6 + modes)²) per call, no mesh; in
+numpy ~4.5 residual evaluations, so the Python step takes it where Newton contracts slowly
+(Tree.exact_linearisation), or on every iteration on request (Tree.exact_jacobian).
 
-The exact Jacobian applies to trees whose bodies are all modal (``exact_jacobian_applies``);
-nodal bodies, bodies reduced with K_σ (geometric stiffness) and bodies with applied loads keep
-Tree.residual's Jacobian.
+It applies to trees whose bodies are all modal (``exact_jacobian_applies``); nodal bodies,
+bodies reduced with K_σ (geometric stiffness) and bodies with applied loads keep
+Tree.residual's Jacobian and the finite-difference fallback.
 """
 
 from __future__ import annotations
@@ -34,7 +36,7 @@ from flexcreep.multibody.reduced_body import NodalCoupling
 if TYPE_CHECKING:  # tree.py imports this module
     from flexcreep.multibody.tree import Tree
 
-_PRIMARY = 1e-6  # central-difference step of the bias in φ, relative to max(1, |φ|)
+_BIAS_STEP = 1e-6  # central-difference step of the bias in φ, relative to max(1, |φ|)
 
 
 def exact_jacobian_applies(tree: Tree) -> bool:
@@ -166,7 +168,7 @@ def tree_jacobians(
             dbias_el = _matvec(_tangent_derivative(phi, d_dphi), dphi) + (
                 _tangent_derivative(phi, dphi[:, None])[:, :, 0] @ d_dphi
             )
-            h = _PRIMARY * max(1.0, float(np.abs(phi).max()))
+            h = _BIAS_STEP * max(1.0, float(np.abs(phi).max()))
             bias_phi = np.empty((3, 3))
             for c in range(3):
                 e = np.zeros(3)
