@@ -294,9 +294,10 @@ class Tree:
         self._axis_squares = [(skew(b.joint.axis), np.outer(b.joint.axis, b.joint.axis) - _I3) for b in bodies]
         self._stiffening = any(terms.stiffens for terms in self.terms)
         # whether residual() gives the exact ∂R/∂q, ∂R/∂u (multibody.tree_jacobian) on every
-        # call: Newton then converges quadratically, but in Python the Jacobian costs ~4.5
-        # residuals, more than the iterations it saves; off, Newton takes it only where it
-        # contracts slowly (exact_linearisation)
+        # call, where they cover the tree (exact_jacobian_applies): Newton then converges
+        # quadratically, but in Python the Jacobian costs ~4.5 residuals, more than the
+        # iterations it saves; off, Newton takes it only where it contracts slowly
+        # (exact_linearisation)
         self.exact_jacobian = False
         self._exact_applies = exact_jacobian_applies(self)
 
