@@ -24,10 +24,7 @@ test:
 	bash scripts/test.sh $(ARGS)
 
 bench: setup
-	$(VPY) benchmarks/core.py $(ARGS)
-	$(VPY) benchmarks/spin_up.py $(ARGS)
-	$(VPY) benchmarks/creep.py $(ARGS)
-	$(VPY) benchmarks/tree.py $(ARGS)
+	$(VPY) -m flexcreep.cli bench $(ARGS)
 
 docs: setup
 	$(VPY) -m flexcreep.scene.docs > docs/scenes.md.tmp

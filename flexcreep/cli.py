@@ -1,4 +1,4 @@
-"""``flexcreep run | modes | render | validate | explain`` — the command line.
+"""``flexcreep run | modes | render | validate | explain | warm | bench`` — the command line.
 
 Without a scene file the built-in paper arm is used. ``--set KEY=VALUE`` (repeatable)
 overrides a scene field, e.g. ``--set simulation.dt=1e-4 --set bodies.0.modes.count=8``.
@@ -87,6 +87,22 @@ def _parser() -> argparse.ArgumentParser:
     )
     warm.add_argument("scenes", nargs="*", help="scene TOMLs besides the built-in paper arm")
     warm.add_argument("--debug", action="store_true", help="show the traceback of an error")
+    bench = sub.add_parser(
+        "bench",
+        help="the work-precision report: run the declared sweeps against cached converged references and "
+        "write benchmarks.md with its plots (flexcreep/bench.py)",
+    )
+    bench.add_argument("--quick", action="store_true", help="a smoke run: few points, short runs (~1 min)")
+    bench.add_argument(
+        "--out",
+        default=None,
+        help="folder of benchmarks.md and benchmarks/ (default: docs; with --quick bench-out/quick)",
+    )
+    bench.add_argument(
+        "--cache",
+        default="bench-out/references",
+        help="folder of the cached references (default: bench-out/references)",
+    )
     return p
 
 
@@ -117,6 +133,11 @@ def main(argv: list[str] | None = None) -> int:
             print(f"flexcreep render: {err}", file=sys.stderr)
             return 2
         return 0
+    if args.command == "bench":
+        from flexcreep import bench
+
+        out = Path(args.out or ("bench-out/quick" if args.quick else "docs"))
+        return bench.main(args.quick, out, Path(args.cache))
     checks = args.command in ("validate", "explain")
     if checks and "mpi4py.MPI" not in sys.modules:
         import mpi4py
