@@ -44,7 +44,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from mpi4py import MPI  # noqa: E402
 
-from flexcreep.coupling import run as pipeline  # noqa: E402
+from flexcreep.bench import time_loop_cpu  # noqa: E402
 from flexcreep.coupling.run import Timer, build_body, run  # noqa: E402
 from flexcreep.io.probes import read_csv  # noqa: E402
 from flexcreep.multibody.compiled import CompiledLink  # noqa: E402
@@ -579,26 +579,6 @@ def plot_tip(curves: dict, keys: list[str], path: Path) -> None:
 
 
 # -- 4. the compiled time step -------------------------------------------------------------
-@contextlib.contextmanager
-def time_loop_cpu():
-    """The CPU seconds of every run()'s time loop (coupling.run._time_loop: the steps and the
-    probe recording) while the context is open, appended to the list it yields."""
-    seconds, loop = [], pipeline._time_loop
-
-    def timed(*args, **kwargs):
-        start = time.process_time()
-        try:
-            return loop(*args, **kwargs)
-        finally:
-            seconds.append(time.process_time() - start)
-
-    pipeline._time_loop = timed
-    try:
-        yield seconds
-    finally:
-        pipeline._time_loop = loop
-
-
 def compiled_step(modes: tuple, steps: int, repeats: int) -> tuple[dict, list[str]]:
     """The single link's step with the Python path (SwingingLink, GeneralizedAlpha.step) and the
     compiled kernel (CompiledLink): bare, with probe_state, in ``run()`` and from the shell."""

@@ -26,8 +26,11 @@ import platform
 import subprocess
 import sys
 import tempfile
+import time
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -41,6 +44,10 @@ TOLERANCES = (1e-2, 1e-3, 1e-4, 1e-5, 1e-6)
 #: points whose loop takes less than this are run REPEATS times, the fastest kept (timing noise)
 SHORT_LOOP_S = 1.0
 REPEATS = 3
+
+Points = tuple[tuple[str, tuple[str, ...]], ...]  # (label, the point's overrides) per point
+Row = dict[str, Any]  # a run's numbers, or a report's
+Say = Callable[..., None]
 
 
 @dataclass(frozen=True)
@@ -66,7 +73,7 @@ class Sweep:
 
     scene: str
     parameter: str
-    points: tuple[tuple[str, tuple[str, ...]], ...]
+    points: Points
     base: tuple[str, ...] = ()
     reference: tuple[str, ...] = ()
     quick: tuple[int, ...] = ()
@@ -75,7 +82,7 @@ class Sweep:
     fronts: bool = True
 
 
-def values(key: str, *items) -> tuple[tuple[str, tuple[str, ...]], ...]:
+def values(key: str, *items: float) -> Points:
     """Points setting one scene field to each of ``items``."""
     return tuple((f"{v:g}" if isinstance(v, float) else str(v), (f"{key}={v!r}",)) for v in items)
 
@@ -87,12 +94,12 @@ def modes(count: int, bodies: int = 1, corrections: bool = False) -> tuple[str, 
     )
 
 
-def mode_points(counts, bodies: int = 1, corrections: bool = False):
+def mode_points(counts: tuple[int, ...], bodies: int = 1, corrections: bool = False) -> Points:
     label = " + corr." if corrections else ""
     return tuple((f"{n}{label}", modes(n, bodies, corrections)) for n in counts)
 
 
-def meshes(*items: tuple[int, tuple[int, int]]):
+def meshes(*items: tuple[int, tuple[int, int]]) -> Points:
     return tuple(
         (f"P{p} [{d[0]},{d[1]}]", (f"bodies.0.mesh.order={p}", f"bodies.0.mesh.divisions=[{d[0]},{d[1]}]"))
         for p, d in items
@@ -133,9 +140,9 @@ SCENES: dict[str, Scene] = {
 
 SWEEPS: tuple[Sweep, ...] = (
     # paper arm without gravity: the acceptance front (1e-3 in <= 0.5 s of loop)
-    Sweep("paper_arm_no_gravity", "dt", values("simulation.dt", 4e-4, 2e-4, 1e-4, 5e-5, 2.5e-5, 1.25e-5),
-          quick=(0, 1, 2, 4)),
-    Sweep("paper_arm_no_gravity", "dt, 6 modes", values("simulation.dt", 4e-4, 2e-4, 1e-4, 5e-5),
+    Sweep("paper_arm_no_gravity", "dt", values("simulation.dt", 4e-4, 2e-4, 1.25e-4, 1e-4, 5e-5, 2.5e-5, 1.25e-5),
+          quick=(0, 1, 3, 5)),
+    Sweep("paper_arm_no_gravity", "dt, 6 modes", values("simulation.dt", 4e-4, 2e-4, 1.25e-4, 1e-4, 5e-5),
           base=modes(6)),
     Sweep("paper_arm_no_gravity", "modes", mode_points((1, 2, 4, 6, 8)), base=("simulation.dt=2.5e-05",),
           quick=(1, 2)),
@@ -186,11 +193,35 @@ def physics_version() -> str:
     return digest.hexdigest()[:16]
 
 
+@contextlib.contextmanager
+def time_loop_cpu() -> Iterator[list[float]]:
+    """The CPU seconds of every run()'s time loop (coupling.run._time_loop: the steps and the
+    probe recording) while the context is open, appended to the list it yields: what other
+    jobs on a shared machine inflate least."""
+    from flexcreep.coupling import run as pipeline
+
+    seconds: list[float] = []
+    loop = pipeline._time_loop
+
+    def timed(*args: Any, **kwargs: Any) -> Any:
+        start = time.process_time()
+        try:
+            return loop(*args, **kwargs)  # type: ignore[no-untyped-call]
+        finally:
+            seconds.append(time.process_time() - start)
+
+    pipeline._time_loop = timed
+    try:
+        yield seconds
+    finally:
+        pipeline._time_loop = loop
+
+
 def _scene_path(scene: Scene) -> Path | None:
     return None if scene.file is None else ROOT / scene.file
 
 
-def _run(scene: Scene, overrides: tuple[str, ...], folder: Path) -> dict:
+def _run(scene: Scene, overrides: tuple[str, ...], folder: Path) -> Row:
     """One run of the scene with ``overrides`` into ``folder``: its summary and probe series."""
     from mpi4py import MPI
 
@@ -200,15 +231,16 @@ def _run(scene: Scene, overrides: tuple[str, ...], folder: Path) -> dict:
     from flexcreep.scene.schema import load
 
     plan = build(load(_scene_path(scene), [*overrides, *QUIET]))
-    summary = run(plan, folder, MPI.COMM_WORLD, progress=False)
+    with time_loop_cpu() as cpu:
+        summary = run(plan, folder, MPI.COMM_WORLD, progress=False)
     header, data = read_csv(folder / "probes.csv")
-    return {"summary": summary, "y": data[:, header.index(scene.probe)].copy()}
+    return {"summary": summary, "y": data[:, header.index(scene.probe)].copy(), "loop_cpu_s": sum(cpu)}
 
 
 class References:
     """The converged references, computed once and kept in ``folder`` (see the module doc)."""
 
-    def __init__(self, folder: Path):
+    def __init__(self, folder: Path) -> None:
         self.folder = folder
         self.version = physics_version()
 
@@ -221,7 +253,7 @@ class References:
         blob = json.dumps([text, [*overrides, *QUIET], dolfinx.__version__, np.__version__, self.version])
         return hashlib.sha256(blob.encode()).hexdigest()[:20]
 
-    def get(self, scene: Scene, overrides: tuple[str, ...], say) -> dict:
+    def get(self, scene: Scene, overrides: tuple[str, ...], say: Say) -> Row:
         where = self.folder / self.key(scene, overrides)
         if not (where / "summary.json").exists():
             say(f"  reference {' '.join(overrides)}: computing (cached in {where})")
@@ -237,11 +269,11 @@ class References:
         return {"summary": summary, "y": data[:, header.index(scene.probe)].copy(), "key": where.name}
 
 
-def measure(scene: Scene, overrides: tuple[str, ...], reference: dict, repeats: int) -> dict:
+def measure(scene: Scene, overrides: tuple[str, ...], reference: Row, repeats: int) -> Row:
     """Run a point (the fastest loop of up to ``repeats`` runs when it is short) and its error."""
     from flexcreep.coupling.accuracy import difference
 
-    best = None
+    best: Row | None = None
     for _ in range(repeats):
         with tempfile.TemporaryDirectory() as tmp:
             result = _run(scene, overrides, Path(tmp))
@@ -249,6 +281,7 @@ def measure(scene: Scene, overrides: tuple[str, ...], reference: dict, repeats: 
         if best is None or wall["time stepping"] < best["loop_s"]:
             best = {
                 "loop_s": wall["time stepping"],
+                "loop_cpu_s": result["loop_cpu_s"],
                 "total_s": wall["total"],
                 "us_per_step": result["summary"]["microseconds_per_step"],
                 "steps": result["summary"]["steps"],
@@ -257,21 +290,22 @@ def measure(scene: Scene, overrides: tuple[str, ...], reference: dict, repeats: 
             }
         if best["loop_s"] >= SHORT_LOOP_S:
             break
+    assert best is not None, "no run (repeats < 1)"
     return best
 
 
-def sweeps(quick: bool) -> list[tuple[Sweep, tuple[tuple[str, tuple[str, ...]], ...]]]:
+def sweeps(quick: bool) -> list[tuple[Sweep, Points]]:
     """The sweeps of this run with their points (all, or the quick ones)."""
     if not quick:
         return [(s, s.points) for s in SWEEPS]
     return [(s, tuple(s.points[i] for i in s.quick)) for s in SWEEPS if s.quick]
 
 
-def collect(quick: bool, cache: Path, say=print) -> dict:
+def collect(quick: bool, cache: Path, say: Say = print) -> Row:
     """Run every sweep of the report; the rows, with the references they were measured against."""
     refs = References(cache)
     repeats = 1 if quick else REPEATS
-    results: dict = {"scenes": {}, "sweeps": []}
+    results: Row = {"scenes": {}, "sweeps": []}
     warm: set[str] = set()
     for sweep, points in sweeps(quick):
         scene = SCENES[sweep.scene]
@@ -321,7 +355,7 @@ def _cpu() -> str:
     return platform.processor() or "unknown"
 
 
-def machine() -> dict:
+def machine() -> Row:
     import dolfinx
     from petsc4py import PETSc
 
@@ -349,8 +383,12 @@ def machine() -> dict:
 
 
 # -- the report ---------------------------------------------------------------------------------
-def front(results: dict, scene: str, tol: float) -> dict | None:
-    """The point of least loop time with error <= tol among the scene's front sweeps."""
+CLOCKS = {"loop_s": "wall", "loop_cpu_s": "CPU"}
+
+
+def front(results: Row, scene: str, tol: float, clock: str = "loop_s") -> Row | None:
+    """The point of least loop time (``clock``: wall or CPU) with error <= tol among the scene's
+    front sweeps."""
     candidates = [
         {**row, "sweep": s["parameter"], "base": s["base"]}
         for s in results["sweeps"]
@@ -358,39 +396,40 @@ def front(results: dict, scene: str, tol: float) -> dict | None:
         for row in s["rows"]
         if row["error"] <= tol
     ]
-    return min(candidates, key=lambda r: r["loop_s"]) if candidates else None
+    return min(candidates, key=lambda r: r[clock]) if candidates else None
 
 
-def _point_text(row: dict) -> str:
+def _point_text(row: Row) -> str:
     base = "".join(f", {o}" for o in row["base"] if not o.startswith("bodies.0.modes.corrections=[]"))
     return f"{row['sweep']} = {row['point']}{base}"
 
 
-def _plot(results: dict, scene: str, path: Path) -> None:
+def _plot(results: Row, scene: str, path: Path) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(7, 4.5))
-    for s in results["sweeps"]:
-        if s["scene"] != scene:
-            continue
-        rows = [r for r in s["rows"] if r["error"] > 0]
-        if rows:
-            style = "-o" if s["fronts"] else "--s"
-            ax.loglog([r["loop_s"] for r in rows], [r["error"] for r in rows], style, label=s["parameter"])
-            for r in rows:
-                ax.annotate(r["point"], (r["loop_s"], r["error"]), fontsize=6, alpha=0.7)
-    for scene_name, tol, seconds in ACCEPTANCE:
-        if scene_name == scene:
-            ax.axhline(tol, color="k", lw=0.6, ls=":")
-            ax.axvline(seconds, color="k", lw=0.6, ls=":")
-    ax.set_xlabel("time loop [s] (summary.json, probes included)")
-    ax.set_ylabel(f"max |{results['scenes'][scene]['probe']} − ref| / max |ref|")
-    ax.set_title(results["scenes"][scene]["title"], fontsize=9)
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=7)
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.5), sharey=True)
+    for ax, (clock, name) in zip(axes, CLOCKS.items()):
+        for s in results["sweeps"]:
+            if s["scene"] != scene:
+                continue
+            rows = [r for r in s["rows"] if r["error"] > 0]  # the reference's own point: error 0
+            if rows:
+                style = "-o" if s["fronts"] else "--s"
+                ax.loglog([r[clock] for r in rows], [r["error"] for r in rows], style, label=s["parameter"])
+                for r in rows:
+                    ax.annotate(r["point"], (r[clock], r["error"]), fontsize=6, alpha=0.7)
+        for scene_name, tol, seconds in ACCEPTANCE:
+            if scene_name == scene:
+                ax.axhline(tol, color="k", lw=0.6, ls=":")
+                ax.axvline(seconds, color="k", lw=0.6, ls=":")
+        ax.set_xlabel(f"time loop, {name} [s] (probes included)")
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0].set_ylabel(f"max |{results['scenes'][scene]['probe']} − ref| / max |ref|")
+    axes[0].legend(fontsize=7)
+    fig.suptitle(results["scenes"][scene]["title"], fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -401,7 +440,7 @@ def _table(headers: list[str], rows: list[list[str]]) -> list[str]:
     return lines + ["| " + " | ".join(r) + " |" for r in rows]
 
 
-def document(results: dict, quick: bool, pictures: str) -> str:
+def document(results: Row, quick: bool, pictures: str) -> str:
     """docs/benchmarks.md from the results (the pictures' folder relative to the document)."""
     m, load0, load1 = results["machine"], results["load_start"], results["load_end"]
     out = [
@@ -435,8 +474,10 @@ def document(results: dict, quick: bool, pictures: str) -> str:
         "",
         "## Fronts",
         "",
-        "The point of least loop time reaching each tolerance, among each scene's sweeps against its "
-        "converged reference (the scene's mesh; a dash: no point of the sweeps reaches it).",
+        "The point of least loop wall time reaching each tolerance, among each scene's sweeps against "
+        "its converged reference (the scene's mesh; a dash: no point of the sweeps reaches it): wall "
+        "seconds / CPU seconds of its loop, and the point. CPU time is what other jobs on a shared "
+        "machine inflate least: about what the wall time is on an idle one.",
         "",
     ]
     rows = []
@@ -444,7 +485,9 @@ def document(results: dict, quick: bool, pictures: str) -> str:
         cells = [scene]
         for tol in TOLERANCES:
             best = front(results, scene, tol)
-            cells.append("–" if best is None else f"{best['loop_s']:.3g} s ({_point_text(best)})")
+            cells.append(
+                "–" if best is None else f"{best['loop_s']:.3g} / {best['loop_cpu_s']:.3g} s ({_point_text(best)})"
+            )
         rows.append(cells)
     out += _table(["scene", *(f"{t:.0e}" for t in TOLERANCES)], rows)
     quick_note = (
@@ -455,12 +498,14 @@ def document(results: dict, quick: bool, pictures: str) -> str:
     for scene, tol, seconds in ACCEPTANCE:
         if scene not in results["scenes"]:
             continue
-        best = front(results, scene, tol)
-        if best is None:
-            rows.append([scene, f"{tol:.0e} in ≤ {seconds} s", "no point reaches it", "MISS"])
-        else:
-            got = f"{best['error']:.2e} in {best['loop_s']:.3f} s ({_point_text(best)})"
-            rows.append([scene, f"{tol:.0e} in ≤ {seconds} s", got, "PASS" if best["loop_s"] <= seconds else "MISS"])
+        for clock, name in CLOCKS.items():
+            best = front(results, scene, tol, clock)
+            target = f"{tol:.0e} in ≤ {seconds} s of loop ({name})"
+            if best is None:
+                rows.append([scene, target, "no point reaches it", "MISS"])
+            else:
+                got = f"{best['error']:.2e} in {best[clock]:.3f} s ({_point_text(best)})"
+                rows.append([scene, target, got, "PASS" if best[clock] <= seconds else "MISS"])
     out += _table(["scene", "target", "cheapest point", "verdict"], rows)
     for scene, info in results["scenes"].items():
         out += ["", f"## {info['title']}", "", f"`{scene}`: probe `{info['probe']}`, case `{' '.join(info['case'])}`."]
@@ -476,7 +521,7 @@ def document(results: dict, quick: bool, pictures: str) -> str:
                 "",
             ]
             out += _table(
-                ["point", "steps", "kernel", "µs/step", "loop [s]", "total [s]", "error"],
+                ["point", "steps", "kernel", "µs/step", "loop [s]", "loop CPU [s]", "total [s]", "error"],
                 [
                     [
                         r["point"],
@@ -484,6 +529,7 @@ def document(results: dict, quick: bool, pictures: str) -> str:
                         r["kernel"],
                         f"{r['us_per_step']:.1f}",
                         f"{r['loop_s']:.3f}",
+                        f"{r['loop_cpu_s']:.3f}",
                         f"{r['total_s']:.2f}",
                         f"{r['error']:.2e}",
                     ]
@@ -493,10 +539,8 @@ def document(results: dict, quick: bool, pictures: str) -> str:
     return "\n".join(out) + "\n"
 
 
-def main(quick: bool, out: Path, cache: Path, say=print) -> int:
+def main(quick: bool, out: Path, cache: Path, say: Say = print) -> int:
     """Run the report into ``out`` (benchmarks.md, benchmarks/*.png and benchmarks.json)."""
-    import time
-
     from flexcreep.io.console import quiet_form_compiler
 
     quiet_form_compiler()
