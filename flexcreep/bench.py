@@ -543,6 +543,11 @@ def main(quick: bool, out: Path, cache: Path, say: Say = print) -> int:
     """Run the report into ``out`` (benchmarks.md, benchmarks/*.png and benchmarks.json)."""
     from flexcreep.io.console import quiet_form_compiler
 
+    for option, folder in (("--out", out), ("--cache", cache)):  # before any run
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+        except OSError as err:
+            raise ValueError(f"{option} {str(folder)!r}: cannot create the folder ({err.strerror})") from None
     quiet_form_compiler()
     start = time.perf_counter()
     load_start = os.getloadavg()

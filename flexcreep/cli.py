@@ -103,6 +103,7 @@ def _parser() -> argparse.ArgumentParser:
         default="bench-out/references",
         help="folder of the cached references (default: bench-out/references)",
     )
+    bench.add_argument("--debug", action="store_true", help="show the traceback of an error")
     return p
 
 
@@ -133,11 +134,6 @@ def main(argv: list[str] | None = None) -> int:
             print(f"flexcreep render: {err}", file=sys.stderr)
             return 2
         return 0
-    if args.command == "bench":
-        from flexcreep import bench
-
-        out = Path(args.out or ("bench-out/quick" if args.quick else "docs"))
-        return bench.main(args.quick, out, Path(args.cache))
     checks = args.command in ("validate", "explain")
     if checks and "mpi4py.MPI" not in sys.modules:
         import mpi4py
@@ -156,6 +152,11 @@ def main(argv: list[str] | None = None) -> int:
 
             quiet_form_compiler()
             return warm([None, *args.scenes], comm, say)
+        if args.command == "bench":
+            from flexcreep import bench
+
+            out = Path(args.out or ("bench-out/quick" if args.quick else "docs"))
+            return bench.main(args.quick, out, Path(args.cache), say)
         return _command(args, comm, say)
     except interrupt.Interrupted as err:
         say(f"flexcreep: {err}", file=sys.stderr)
