@@ -133,7 +133,7 @@ SCENES: dict[str, Scene] = {
         ("parameters.ws=10.0",), SPIN_REF,
     ),
     "two_link_arm": Scene(
-        "Two-link arm (demos/two_link_arm.toml), 0–1 s", "demos/two_link_arm.toml", "forearm_tip_uy",
+        "Two-link arm (demos/two_link_arm.toml), 0–1 s", "demos/two_link_arm.toml", "forearm_angle",
         ("simulation.t_end=1.0",), ("simulation.dt=6.25e-05", *modes(8, bodies=2)),
     ),
 }  # fmt: skip
