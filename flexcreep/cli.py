@@ -1,4 +1,4 @@
-"""``flexcreep run | modes | render | validate | explain`` — the command line.
+"""``flexcreep run | modes | render | validate | explain | warm | bench`` — the command line.
 
 Without a scene file the built-in paper arm is used. ``--set KEY=VALUE`` (repeatable)
 overrides a scene field, e.g. ``--set simulation.dt=1e-4 --set bodies.0.modes.count=8``.
@@ -87,6 +87,23 @@ def _parser() -> argparse.ArgumentParser:
     )
     warm.add_argument("scenes", nargs="*", help="scene TOMLs besides the built-in paper arm")
     warm.add_argument("--debug", action="store_true", help="show the traceback of an error")
+    bench = sub.add_parser(
+        "bench",
+        help="the work-precision report: run the declared sweeps against cached converged references and "
+        "write benchmarks.md with its plots (flexcreep/bench.py)",
+    )
+    bench.add_argument("--quick", action="store_true", help="a smoke run: few points, short runs (~1 min)")
+    bench.add_argument(
+        "--out",
+        default=None,
+        help="folder of benchmarks.md and benchmarks/ (default: docs; with --quick bench-out/quick)",
+    )
+    bench.add_argument(
+        "--cache",
+        default="bench-out/references",
+        help="folder of the cached references (default: bench-out/references)",
+    )
+    bench.add_argument("--debug", action="store_true", help="show the traceback of an error")
     return p
 
 
@@ -135,6 +152,11 @@ def main(argv: list[str] | None = None) -> int:
 
             quiet_form_compiler()
             return warm([None, *args.scenes], comm, say)
+        if args.command == "bench":
+            from flexcreep import bench
+
+            out = Path(args.out or ("bench-out/quick" if args.quick else "docs"))
+            return bench.main(args.quick, out, Path(args.cache), say)
         return _command(args, comm, say)
     except interrupt.Interrupted as err:
         say(f"flexcreep: {err}", file=sys.stderr)
