@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import traceback
 from pathlib import Path
@@ -122,6 +123,10 @@ def main(argv: list[str] | None = None) -> int:
         import mpi4py
 
         mpi4py.rc.initialize = False  # see ALONE
+    # A process that mpirun did not start is an MPI singleton, for which Open MPI starts a daemon
+    # (orted: 0.4 s of wall at every start) unless told that it will spawn no processes, which
+    # flexcreep never does; under mpirun (and with MPICH) the setting is ignored.
+    os.environ.setdefault("OMPI_MCA_ess_singleton_isolated", "1")
     from mpi4py import MPI
 
     from flexcreep.io import interrupt
