@@ -778,17 +778,21 @@ def _summary(plan, comm, timer, t_start, state, steps_done, error, series, bodie
 
 def _finish(out: OutputFolder, plan, summary, series, comm, title, pictures=None) -> dict:
     """Write probes.csv, summary.json, the plot and the pictures (rank 0: ``pictures``, the
-    renderer, draws them while this process draws the plot); raise RunFailed after a failure or
+    renderer, draws them and the plot, from probes.csv); raise RunFailed after a failure or
     an interruption. Every rank returns once the files are written (so any rank may read them),
     or raises rank 0's error in writing them."""
     plots, pending = {}, {}
     if pictures is not None:
-        pictures.request(out.path, [b.name for b in plan.bodies])
-        pending["pictures"] = pictures.result
-    if plan.plots:
-        from flexcreep.io.plots import plot_probes
+        names, probe_title = [b.name for b in plan.bodies], title if plan.plots else None
+        pending["pictures"] = lambda: pictures.draw(out.path, names, probe_title)
+    elif plan.plots:
 
-        plots["probes.png"] = lambda path: plot_probes(series, path, title)
+        def plot(path):
+            from flexcreep.io.plots import plot_probes  # matplotlib: on rank 0 only
+
+            plot_probes(series, path, title)
+
+        plots["probes.png"] = plot
         if comm.rank == 0 and not plan.xdmf:
             summary["pictures"] = {"skipped": "output.xdmf = false (the pictures are drawn from the XDMF)"}
     out.finish(summary, plots, pending)

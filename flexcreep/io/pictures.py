@@ -5,7 +5,9 @@ vtk draws in a Python process of its own (``python -m flexcreep.io.pictures``, c
 which imports neither dolfinx nor MPI: dolfinx 0.5 leaves ``sys.setdlopenflags`` at
 RTLD_GLOBAL, and vtk's wheels loaded after it bind to the C++ library symbols of Debian's
 stack and abort (std::bad_alloc in the scalar bar). A process of its own also means that a
-missing pyvista or a failing renderer costs the run its pictures, never its results.
+missing pyvista or a failing renderer costs the run its pictures, never its results. The renderer
+draws the run's probe plot too (probes.png, from probes.csv): pyvista has imported matplotlib
+there, so the run's own process imports no matplotlib (0.4 s) and spends no time drawing.
 """
 
 from __future__ import annotations
@@ -206,16 +208,31 @@ def draw_peaks(out: Path, bodies: list[str]) -> dict:
     }
 
 
+def draw_probe_plot(out: Path, title: str) -> None:
+    """``probes.png`` in ``out`` from its ``probes.csv`` (flexcreep.io.plots; full-precision
+    values, so the plot of the series the run recorded)."""
+    from flexcreep.io import atomic
+    from flexcreep.io.plots import plot_probes
+    from flexcreep.io.probes import ProbeSeries, read_csv
+
+    header, rows = read_csv(out / "probes.csv")
+    series = ProbeSeries(header[1:])
+    series.restore(rows)
+    with atomic.replacing(out / "probes.png") as partial:
+        plot_probes(series, partial, title)
+
+
 class PeakPictures:
-    """The renderer of ``BODY_peak.png``, started ahead of the drawing: its process (see the
-    module doc) imports pyvista and vtk, most of its time, while the run computes, then waits
-    for :meth:`request`; :meth:`result` waits for the pictures. A context manager: leaving it
-    ends a renderer that was never asked (a run that failed before its outputs)."""
+    """The renderer of ``BODY_peak.png`` and of the probe plot, started ahead of the drawing: its
+    process (see the module doc) imports pyvista, vtk and matplotlib, most of its time, while the
+    run computes, then waits for :meth:`request`; :meth:`result` waits for the pictures. A context
+    manager: leaving it ends a renderer that was never asked (a run that failed before its outputs)."""
 
     def __init__(self, timeout: float = 600.0):
         import flexcreep
 
         self.timeout = timeout
+        self.probe_plot_drawn = False  # by the renderer, in the last result
         source = str(Path(flexcreep.__file__).parents[1])  # this flexcreep, installed or not
         env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [source, os.environ.get("PYTHONPATH")]))}
         self._process = subprocess.Popen(
@@ -228,12 +245,22 @@ class PeakPictures:
             start_new_session=True,  # the terminal's Ctrl-C is the run's (io.interrupt): it then asks for pictures
         )
 
-    def request(self, out: Path, bodies: list[str]) -> None:
-        """Start drawing each body's picture of the XDMF files in ``out`` (they are complete)."""
+    def draw(self, out: Path, bodies: list[str], probe_title: str | None = None) -> dict:
+        """:meth:`request`, then :meth:`result`; the probe plot that the renderer did not draw
+        (it failed) is drawn here."""
+        self.request(out, bodies, probe_title)
+        result = self.result()
+        if probe_title is not None and not self.probe_plot_drawn:
+            draw_probe_plot(out, probe_title)
+        return result
+
+    def request(self, out: Path, bodies: list[str], probe_title: str | None = None) -> None:
+        """Start drawing each body's picture of the XDMF files in ``out`` (they are complete), and
+        with ``probe_title`` the probe plot of its probes.csv (written)."""
         stdin = self._process.stdin
         assert stdin is not None  # a pipe (Popen's stdin=PIPE)
         try:
-            stdin.write(json.dumps([str(out), bodies]) + "\n")
+            stdin.write(json.dumps([str(out), bodies, probe_title]) + "\n")
             stdin.flush()
         except BrokenPipeError:  # the renderer has ended: result() says how
             pass
@@ -248,7 +275,9 @@ class PeakPictures:
             return {"skipped": f"the renderer did not finish in {self.timeout:g} s"}
         if self._process.returncode != 0:
             return {"skipped": f"the renderer failed (exit {self._process.returncode}): {stderr.strip()[-500:]}"}
-        return json.loads(stdout.strip().splitlines()[-1])
+        answer = json.loads(stdout.strip().splitlines()[-1])
+        self.probe_plot_drawn = answer["probe_plot_drawn"]
+        return answer["pictures"]
 
     def __enter__(self) -> PeakPictures:
         return self
@@ -261,14 +290,19 @@ class PeakPictures:
 
 def _serve() -> None:
     """The renderer's process: the imports of the drawing, then one request from standard input
-    (``[folder, [body, ...]]``; none when the run ended without asking), its result as JSON."""
+    (``[folder, [body, ...], probe plot title or null]``; none when the run ended without asking),
+    its result as JSON (the pictures, and whether the probe plot was drawn)."""
     if pyvista_missing() is None:
         import meshio  # noqa: F401
         import pyvista.plotting  # noqa: F401  (pyvista imports its plotting, vtk's rendering, on first use)
+    import flexcreep.io.plots  # noqa: F401  (matplotlib: pyvista has imported most of it)
+
     line = sys.stdin.readline()
     if line:
-        out, bodies = json.loads(line)
-        print(json.dumps(draw_peaks(Path(out), bodies)))
+        out, bodies, probe_title = json.loads(line)
+        if probe_title is not None:
+            draw_probe_plot(Path(out), probe_title)
+        print(json.dumps({"pictures": draw_peaks(Path(out), bodies), "probe_plot_drawn": probe_title is not None}))
 
 
 if __name__ == "__main__":
