@@ -17,6 +17,7 @@ import math
 import os
 import subprocess
 import sys
+import traceback
 from pathlib import Path
 
 import numpy as np
@@ -235,8 +236,8 @@ class PeakPictures:
         self.probe_plot_drawn = False  # by the renderer, in the last result
         source = str(Path(flexcreep.__file__).parents[1])  # this flexcreep, installed or not
         env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [source, os.environ.get("PYTHONPATH")]))}
-        self._process = subprocess.Popen(
-            [sys.executable, "-m", "flexcreep.io.pictures"],
+        self._process = subprocess.Popen(  # -P: not the working directory's flexcreep, if it holds one
+            [sys.executable, "-P", "-m", "flexcreep.io.pictures"],
             env=env,
             stdin=subprocess.PIPE,
             stdout=subprocess.PIPE,
@@ -300,9 +301,29 @@ def _serve() -> None:
     line = sys.stdin.readline()
     if line:
         out, bodies, probe_title = json.loads(line)
-        if probe_title is not None:
-            draw_probe_plot(Path(out), probe_title)
-        print(json.dumps({"pictures": draw_peaks(Path(out), bodies), "probe_plot_drawn": probe_title is not None}))
+        # the probe plot in a child forked now (the imports done, no window opened yet), so that
+        # it is drawn beside the pictures; its exit status says whether it was
+        plotter = _forked(draw_probe_plot, Path(out), probe_title) if probe_title is not None else None
+        try:
+            pictures = draw_peaks(Path(out), bodies)
+        finally:
+            drawn = plotter is not None and os.waitpid(plotter, 0)[1] == 0
+        print(json.dumps({"pictures": pictures, "probe_plot_drawn": drawn}))
+
+
+def _forked(draw, *args) -> int:
+    """The pid of a child process that calls ``draw(*args)`` and exits, with status 0 if it returned."""
+    pid = os.fork()
+    if pid == 0:
+        status = 1
+        try:
+            draw(*args)
+            status = 0
+        except BaseException:
+            traceback.print_exc()
+        finally:
+            os._exit(status)
+    return pid
 
 
 if __name__ == "__main__":
