@@ -260,6 +260,8 @@ class PeakPictures:
         with ``probe_title`` the probe plot of its probes.csv (written)."""
         stdin = self._process.stdin
         assert stdin is not None  # a pipe (Popen's stdin=PIPE)
+        if self._process.poll() is not None:  # it has ended (result() says how): with PETSc loaded,
+            return  # a write to its pipe is SIGPIPE, which PETSc's handler turns into an abort
         try:
             stdin.write(json.dumps([str(out), bodies, probe_title]) + "\n")
             stdin.flush()

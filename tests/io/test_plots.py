@@ -85,8 +85,12 @@ def test_the_renderer_draws_the_probe_plot_the_run_would(tmp_path):
 
 
 def test_a_failed_renderer_leaves_the_probe_plot_to_the_run(tmp_path):
-    """A renderer that has died (killed before the request): the pictures are skipped with the
-    reason, and probes.png is drawn in this process instead (the same pixels as plot_probes)."""
+    """A renderer that has died (killed before the request), in a process with PETSc loaded (as a
+    run's is: PETSc's SIGPIPE handler aborts on a write to a closed pipe): the pictures are skipped
+    with the reason, and probes.png is drawn in this process instead (the same pixels as
+    plot_probes)."""
+    from petsc4py import PETSc  # noqa: F401
+
     series = _series_csv(tmp_path)
     plot_probes(series, tmp_path / "here.png", "arm")
     with PeakPictures() as renderer:
