@@ -155,14 +155,16 @@ def quadrature_space(mesh, degree: int, shape: tuple[int, ...]):
         return dolfinx.fem.FunctionSpace(mesh, element)
 
 
-def lu_solver(comm, prefix: str):
-    """A direct (MUMPS LU) KSP with its own options prefix; reuse it, it holds a communicator."""
+def lu_solver(comm, prefix: str, symmetric: bool = False):
+    """A direct MUMPS KSP with its own options prefix; reuse it, it holds a communicator.
+    ``symmetric``: the LDLᵀ (PETSc "cholesky") factorisation of a symmetric, possibly
+    indefinite matrix, half the flops and memory of LU (benchmarks/modes3d.py)."""
     from petsc4py import PETSc
 
     ksp = PETSc.KSP().create(comm)
     ksp.setOptionsPrefix(prefix)
     ksp.setType("preonly")
-    ksp.getPC().setType("lu")
+    ksp.getPC().setType("cholesky" if symmetric else "lu")
     ksp.getPC().setFactorSolverType("mumps")
     ksp.setFromOptions()
     return ksp

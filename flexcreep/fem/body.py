@@ -75,7 +75,7 @@ class FlexibleBody:
         self.dx_elastic = self.dx  # the measure of the forms that hold the elastic stiffness
         self._modes: list[fem.Function] = []
         self._operators: dict[str, PETSc.Mat] = {}  # assembled K and M, kept until reduce() ends
-        self._stiffness_solver = None  # one LU factorisation of K for the modes and every static response
+        self._stiffness_solver = None  # one LDLᵀ factorisation of K for the modes and every static response
         self.n_eigen = 0  # no modes yet: a rigid body (reduce(0) gives its exact inertia)
         self.omegas = np.zeros(0)
         self._energy = np.zeros((0, 0))  # modal stiffness and (diagonal) mass of the basis
@@ -263,12 +263,12 @@ class FlexibleBody:
         return u
 
     def solve_static_vector(self, b: PETSc.Vec) -> fem.Function:
-        """K u = b for an assembled load vector (clamped joint), by LU."""
+        """K u = b for an assembled load vector (clamped joint), by the body's LDLᵀ of K."""
         return self.static_responses([b])[0]
 
     def static_responses(self, loads) -> list[fem.Function]:
         """K u = f (clamped joint) for several loads, UFL linear forms or assembled vectors,
-        with the body's one LU factorisation of K (that of the modes)."""
+        with the body's one LDLᵀ factorisation of K (that of the modes)."""
         ksp = self.stiffness_solver()
         responses = []
         for load in loads:
@@ -293,10 +293,10 @@ class FlexibleBody:
         return self._operators[name]
 
     def stiffness_solver(self) -> PETSc.KSP:
-        """The LU factorisation of K (MUMPS), made once: the shift-invert of the modes and
-        every static response use it; freed with the operators when reduce() ends."""
+        """The LDLᵀ factorisation of the symmetric K (MUMPS), made once: the shift-invert of
+        the modes and every static response use it; freed with the operators when reduce() ends."""
         if self._stiffness_solver is None:
-            ksp = _compat.lu_solver(self.comm, f"flexcreep_{self.name}_static_")
+            ksp = _compat.lu_solver(self.comm, f"flexcreep_{self.name}_static_", symmetric=True)
             ksp.setOperators(self.operator("K"))
             ksp.setUp()
             self._stiffness_solver = ksp
@@ -371,7 +371,7 @@ class FlexibleBody:
         eps.setWhichEigenpairs(SLEPc.EPS.Which.TARGET_REAL)
         eps.setTolerances(tol=1e-12, max_it=500)
         st = eps.getST()
-        st.setType(SLEPc.ST.Type.SINVERT)  # about 0: the operator K⁻¹ M, through the body's LU of K
+        st.setType(SLEPc.ST.Type.SINVERT)  # about 0: the operator K⁻¹ M, through the body's LDLᵀ of K
         st.setKSP(self.stiffness_solver())
         eps.setFromOptions()
         eps.solve()
@@ -386,7 +386,7 @@ class FlexibleBody:
             mode = fem.Function(self.V)
             lam = eps.getEigenpair(i, _compat.petsc_vec(mode)).real
             pairs.append((lam, mode))
-        st.setKSP(PETSc.KSP().create(self.comm))  # destroying the EPS resets its KSP: keep the LU of K
+        st.setKSP(PETSc.KSP().create(self.comm))  # destroying the EPS resets its KSP: keep the LDLᵀ of K
         eps.destroy()
         pairs.sort(key=lambda p: p[0])
         pairs = pairs[:n]
