@@ -49,7 +49,7 @@ from flexcreep._typing import BoolArray, FloatArray, IndexArray
 from flexcreep.materials import tensors
 from flexcreep.materials.creep import CreepLaw
 from flexcreep.materials.elastic import IsotropicElastic
-from flexcreep.materials.material import PointElasticity
+from flexcreep.materials.material import Committed, PointElasticity, SnapshotState
 from flexcreep.materials.plasticity import ReturnResult, _elastic_D, _per_point, creep_plastic_return, layout_update
 from flexcreep.materials.tensors import stress_layout
 
@@ -268,7 +268,7 @@ class DamageSnapshot:
     strain: FloatArray
 
 
-class DamageState:
+class DamageState(SnapshotState[DamageSnapshot]):
     """Creep (a creep law) with Kachanov–Rabotnov damage at ``n_points`` points on the
     constitutive protocol: ``update(strain, eigenstrain, t0, t1, T)`` returns the trial nominal
     stress and its tangent in the element layout (``"3d"``: 6 components; ``"plane_stress"``:
@@ -290,19 +290,19 @@ class DamageState:
         if layout.out_of_plane == "strain":
             raise ValueError(f"{damage.name}: model = 'plane_strain' is not allowed: need '3d' or 'plane_stress'")
         self.layout, self.law, self.damage_law, self.n_points = layout, law, damage, n_points
+        self.name = damage.name
         self.elasticity = PointElasticity(material, n_points, modulus, damage.name)  # undamaged D
         scale = 1.0 if modulus is None else np.asarray(modulus, dtype=float) / material.E
         self.G, self.K = material.shear_modulus * scale, material.bulk_modulus * scale
         self._stress_scale = np.broadcast_to(1e-3 * material.shear_modulus * np.asarray(scale), (n_points,))
         full, point = np.zeros((n_points, layout.n_full)), np.zeros((n_points, len(layout.point)))
         self._committed = DamageSnapshot(full, np.zeros(n_points), full, full, np.zeros(n_points), point)
-        self.trial: DamageSnapshot | None = None
 
-    creep_strain = property(lambda self: self._committed.creep_strain)
-    p = property(lambda self: self._committed.p)
-    stress = property(lambda self: self._committed.stress)
-    effective_stress = property(lambda self: self._committed.effective_stress)
-    damage = property(lambda self: self._committed.damage)
+    creep_strain = Committed[FloatArray]("Committed creep strain (full layout, engineering shear), ``(N, n_full)``.")
+    p = Committed[FloatArray]("Committed equivalent creep strain [-], ``(N,)``.")
+    stress = Committed[FloatArray]("Committed nominal stress [Pa] (full layout), ``(N, n_full)``.")
+    effective_stress = Committed[FloatArray]("Committed effective stress σ/(1 − ω) [Pa] (full layout).")
+    damage = Committed[FloatArray]("Committed damage ω [-], ``(N,)``.")
 
     def update(
         self,
@@ -337,7 +337,7 @@ class DamageState:
         assert isinstance(r, DamageResult) and r.creep_increment is not None and r.effective_stress is not None
         assert r.damage is not None
         direction, _ = tensors.flow_direction(r.effective_stress, self.layout.full_layout.name)
-        self.trial = DamageSnapshot(
+        self._trial = DamageSnapshot(
             c.creep_strain + r.creep_increment[:, None] * direction,
             c.p + r.creep_increment,
             r.stress,
@@ -347,31 +347,6 @@ class DamageState:
         )
         keep = self.layout.inplane if self.layout.out_of_plane == "stress" else slice(None)
         return r.stress[:, keep], r.tangent
-
-    def commit(self) -> None:
-        """The last trial becomes the committed state."""
-        if self.trial is None:
-            raise RuntimeError(f"{self.damage_law.name}: commit() without a trial update")
-        self._committed, self.trial = self.trial, None
-
-    def revert(self) -> None:
-        """Drop the trial; the committed state is untouched."""
-        self.trial = None
-
-    def snapshot(self) -> DamageSnapshot:
-        """The committed state (e.g. for checkpoints)."""
-        return self._committed
-
-    def restore(self, snap: DamageSnapshot) -> None:
-        """Make a previous :meth:`snapshot` the committed state and drop any trial."""
-        c = self._committed
-        for name in ("creep_strain", "p", "stress", "effective_stress", "damage", "strain"):
-            if np.shape(getattr(snap, name)) != getattr(c, name).shape:
-                raise ValueError(f"{self.damage_law.name}: snapshot {name} of shape {np.shape(getattr(snap, name))}")
-        self._committed = DamageSnapshot(
-            *(np.array(getattr(snap, name), dtype=float) for name in DamageSnapshot.__dataclass_fields__)
-        )
-        self.trial = None
 
     def rupture_stress(self) -> FloatArray:
         """The nominal rupture stress σ_r of the committed stresses [Pa], (N,)."""

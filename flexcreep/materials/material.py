@@ -35,8 +35,8 @@ same protocol.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from typing import Any, Protocol, TypeVar, runtime_checkable
+from dataclasses import dataclass, fields, replace
+from typing import Any, Generic, Protocol, TypeVar, cast, overload, runtime_checkable
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -49,7 +49,15 @@ from .elastic import IsotropicElastic
 from .radial_return import CreepReturn, _first_bad, _fmt, plane_stress_return, substepped_return
 from .tensors import StressLayout, stress_layout
 
-__all__ = ["CreepSnapshot", "CreepState", "Material", "PointElasticity"]
+__all__ = [
+    "Committed",
+    "CommittedState",
+    "CreepSnapshot",
+    "CreepState",
+    "Material",
+    "PointElasticity",
+    "SnapshotState",
+]
 
 
 @runtime_checkable
@@ -154,7 +162,115 @@ def _frozen(a: _OptionalArray) -> _OptionalArray:
     return a
 
 
-class CreepState:
+_Committed = TypeVar("_Committed")
+_Trial = TypeVar("_Trial")
+_Value = TypeVar("_Value")
+
+
+class CommittedState(Generic[_Committed, _Trial]):
+    """The committed/trial bookkeeping of a :class:`Material` (module docstring).
+
+    ``update`` sets ``_trial`` from ``_committed``; :meth:`commit` makes the trial's
+    :meth:`_committed_of` the committed state, :meth:`revert` drops the trial (a subclass
+    keeping more of a trial -- a tangent, sub-steps -- drops that too in its ``revert``, which
+    commit and restore call).  The committed state is a frozen dataclass or a dict of arrays
+    (its fields read as :class:`Committed` attributes), the checkpoint :meth:`snapshot` gives
+    and :meth:`restore` takes; its arrays are never modified in place.  ``name`` prefixes
+    the error messages.
+    """
+
+    name: str
+    _committed: _Committed
+    _trial: _Trial | None = None
+
+    @property
+    def trial(self) -> _Trial | None:
+        """The trial state of the last update, or ``None`` (none since commit, revert or restore)."""
+        return self._trial
+
+    @property
+    def has_trial(self) -> bool:
+        """Whether an uncommitted trial state exists."""
+        return self._trial is not None
+
+    def _committed_of(self, trial: _Trial) -> _Committed:
+        """The committed state a converged trial makes."""
+        raise NotImplementedError
+
+    def commit(self) -> None:
+        """Make the trial state the committed state.  Raises ``RuntimeError`` without one."""
+        if self._trial is None:
+            raise RuntimeError(f"{self.name}: commit() without a trial state (call update first)")
+        self._committed = self._committed_of(self._trial)
+        self.revert()
+
+    def revert(self) -> None:
+        """Drop the trial state (step cut); the committed state is untouched."""
+        self._trial = None
+
+    def snapshot(self) -> _Committed:
+        """The committed state (read-only arrays; e.g. for checkpoints)."""
+        return self._committed
+
+    def restore(self, saved: _Committed) -> None:
+        """Make a previous :meth:`snapshot` the committed state and drop any trial: read-only
+        copies of its arrays, each of the shape of the committed one (a field ``None`` in the
+        committed state stays ``None``; a dict may hold other keys too, e.g. a body's)."""
+        committed: Any = self._committed
+        source: Any = saved
+
+        def copy(key: str, mine: FloatArray | None) -> FloatArray | None:
+            if mine is None:
+                return None
+            given = source[key] if isinstance(source, dict) else getattr(source, key)
+            if np.shape(given) != mine.shape:
+                raise ValueError(f"{self.name}: snapshot {key} of shape {np.shape(given)} != {mine.shape}")
+            return _frozen(np.array(given, dtype=np.float64))
+
+        if isinstance(committed, dict):
+            restored = {key: copy(key, mine) for key, mine in committed.items()}
+        else:
+            restored = replace(
+                committed, **{f.name: copy(f.name, getattr(committed, f.name)) for f in fields(committed)}
+            )
+        self._committed = cast(_Committed, restored)
+        self.revert()
+
+
+class SnapshotState(CommittedState[_Committed, _Committed]):
+    """A :class:`CommittedState` whose trial is a state of the committed kind: commit keeps it as it is."""
+
+    def _committed_of(self, trial: _Committed) -> _Committed:
+        return trial
+
+
+class Committed(Generic[_Value]):
+    """A read-only attribute of a :class:`CommittedState`: the committed state's field (or
+    dict entry) ``key``, by default the attribute's name."""
+
+    def __init__(self, doc: str, key: str = "") -> None:
+        self.__doc__ = doc
+        self._key = key
+
+    def __set_name__(self, owner: type, name: str) -> None:
+        self._key = self._key or name
+
+    @overload
+    def __get__(self, state: None, owner: type | None = None) -> Committed[_Value]: ...
+    @overload
+    def __get__(self, state: CommittedState[Any, Any], owner: type | None = None) -> _Value: ...
+    def __get__(self, state: CommittedState[Any, Any] | None, owner: type | None = None) -> Committed[_Value] | _Value:
+        if state is None:
+            return self
+        committed: Any = state._committed
+        value: _Value = committed[self._key] if isinstance(committed, dict) else getattr(committed, self._key)
+        return value
+
+    def __set__(self, state: CommittedState[Any, Any], value: object) -> None:
+        raise AttributeError(f"{self._key} is the committed state's (read-only; restore sets a state)")
+
+
+class CreepState(SnapshotState[CreepSnapshot]):
     """The creep material at ``N`` points (a :class:`Material`): point elasticity and a creep
     law on the radial-return engine, with a transactional trial/committed state.
 
@@ -263,42 +379,16 @@ class CreepState:
             _frozen(np.zeros((N, self._n_in))),
             _frozen(np.zeros(N)) if self._plane_stress else None,
         )
-        self._trial: CreepSnapshot | None = None
         self._trial_tangent: FloatArray | None = None
         self.last_iterations = 0
         self.last_substeps = 1
         self._grid: tuple[tuple[float, float], FloatArray] | None = None  # (step, sub-steps)
 
     # ------------------------------------------------------------------ state
-    @property
-    def creep_strain(self) -> FloatArray:
-        """Committed creep strain (engineering shear), ``(N, 6)`` or ``(N, 4)``."""
-        return self._committed.creep_strain
-
-    @property
-    def p(self) -> FloatArray:
-        """Committed equivalent creep strain ``p`` [-], ``(N,)``."""
-        return self._committed.p
-
-    @property
-    def stress(self) -> FloatArray:
-        """Committed stress [Pa] in the layout's point components."""
-        return self._committed.stress
-
-    @property
-    def eps_zz(self) -> FloatArray | None:
-        """Committed out-of-plane total strain (plane stress only, else ``None``)."""
-        return self._committed.eps_zz
-
-    @property
-    def has_trial(self) -> bool:
-        """Whether an uncommitted trial state exists."""
-        return self._trial is not None
-
-    @property
-    def trial(self) -> CreepSnapshot | None:
-        """The trial state (fields ``creep_strain, p, stress, eps_zz``) or ``None``."""
-        return self._trial
+    creep_strain = Committed[FloatArray]("Committed creep strain (engineering shear), ``(N, 6)`` or ``(N, 4)``.")
+    p = Committed[FloatArray]("Committed equivalent creep strain ``p`` [-], ``(N,)``.")
+    stress = Committed[FloatArray]("Committed stress [Pa] in the layout's point components.")
+    eps_zz = Committed[FloatArray | None]("Committed out-of-plane total strain (plane stress only, else ``None``).")
 
     @property
     def elastic_tangent(self) -> FloatArray:
@@ -309,37 +399,9 @@ class CreepState:
             return m.D(self.layout)
         return tensors.isotropic_D(m.bulk_modulus - 2.0 * m.shear_modulus / 3.0, m.shear_modulus, self.layout)
 
-    def snapshot(self) -> CreepSnapshot:
-        """The committed state (read-only arrays; e.g. for checkpoints)."""
-        return self._committed
-
-    def restore(self, snap: CreepSnapshot) -> None:
-        """Make a previous :meth:`snapshot` the committed state and drop any trial."""
-        c = self._committed
-        for a, b in ((snap.creep_strain, c.creep_strain), (snap.p, c.p), (snap.stress, c.stress)):
-            if np.shape(a) != b.shape:
-                raise ValueError(f"{self.name}: snapshot of shape {np.shape(a)} != {b.shape}")
-        ezz = None if c.eps_zz is None else _frozen(np.array(snap.eps_zz, dtype=float))
-        self._committed = CreepSnapshot(
-            _frozen(np.array(snap.creep_strain, dtype=float)),
-            _frozen(np.array(snap.p, dtype=float)),
-            _frozen(np.array(snap.stress, dtype=float)),
-            ezz,
-        )
-        self.revert()
-
-    def commit(self) -> None:
-        """Make the trial state the committed state.  Raises ``RuntimeError`` without one."""
-        if self._trial is None:
-            raise RuntimeError(f"{self.name}: commit() without a trial state (call update first)")
-        self._committed = self._trial
-        self._trial = None
-        self._trial_tangent = None
-        self._grid = None
-
     def revert(self) -> None:
-        """Drop the trial state (step cut); the committed state is untouched."""
-        self._trial = None
+        """Drop the trial state (step cut) and its tangent and sub-steps; the committed state is untouched."""
+        super().revert()
         self._trial_tangent = None
         self._grid = None
 

@@ -55,7 +55,7 @@ from numpy.typing import ArrayLike
 from flexcreep._typing import FloatArray
 
 from .creep import CreepLaw, check_temperature
-from .material import _frozen, _is_count
+from .material import Committed, SnapshotState, _frozen, _is_count
 from .orthotropic import Laminate, OrthotropicElastic, rotation_z, stress_rotation
 from .radial_return import _first_bad, _fmt
 from .tensors import StressLayout, stress_layout
@@ -119,7 +119,7 @@ class _Ply:
         self.alpha = np.linalg.solve(S.T, [*ply.alpha, 0.0, 0.0, 0.0])[full_comps]  # per kelvin, a strain: S⁻ᵀ
 
 
-class MatrixCreepState:
+class MatrixCreepState(SnapshotState[MatrixCreepSnapshot]):
     """Matrix creep of an orthotropic ply or a laminate at ``N`` points (a
     :class:`~flexcreep.materials.material.Material`; module docstring).
 
@@ -218,29 +218,12 @@ class MatrixCreepState:
             _frozen(np.zeros((N, self._n))),
             _frozen(np.zeros((N, K))) if self._plane_stress else None,
         )
-        self._trial: MatrixCreepSnapshot | None = None
         self.last_iterations = 0
 
     # ------------------------------------------------------------------ state
-    @property
-    def creep_strain(self) -> FloatArray:
-        """Committed creep strain of each ply, ``(N, K, n_full)``."""
-        return self._committed.creep_strain
-
-    @property
-    def p(self) -> FloatArray:
-        """Committed largest equivalent creep strain of the plies, ``(N,)``."""
-        return self._committed.p
-
-    @property
-    def stress(self) -> FloatArray:
-        """Committed (laminate-mean) stress [Pa] in the layout's point components."""
-        return self._committed.stress
-
-    @property
-    def trial(self) -> MatrixCreepSnapshot | None:
-        """The trial state or ``None``."""
-        return self._trial
+    creep_strain = Committed[FloatArray]("Committed creep strain of each ply, ``(N, K, n_full)``.")
+    p = Committed[FloatArray]("Committed largest equivalent creep strain of the plies, ``(N,)``.")
+    stress = Committed[FloatArray]("Committed (laminate-mean) stress [Pa] in the layout's point components.")
 
     @property
     def eigenstrain(self) -> FloatArray:
@@ -256,39 +239,6 @@ class MatrixCreepState:
         )
         eps: FloatArray = np.linalg.solve(self._D_mean, np.asarray(eigenstress).T).T
         return eps
-
-    def snapshot(self) -> MatrixCreepSnapshot:
-        """The committed state (read-only arrays)."""
-        return self._committed
-
-    def restore(self, snap: MatrixCreepSnapshot) -> None:
-        """Make a previous :meth:`snapshot` the committed state and drop any trial."""
-        c = self._committed
-
-        def copy(key: str, mine: FloatArray) -> FloatArray:
-            given = getattr(snap, key)
-            if np.shape(given) != mine.shape:
-                raise ValueError(f"{self.name}: snapshot {key} of shape {np.shape(given)} != {mine.shape}")
-            return _frozen(np.array(given, dtype=float))
-
-        self._committed = MatrixCreepSnapshot(
-            copy("creep_strain", c.creep_strain),
-            copy("ply_p", c.ply_p),
-            copy("p", c.p),
-            copy("stress", c.stress),
-            None if c.eps_zz is None else copy("eps_zz", c.eps_zz),
-        )
-        self._trial = None
-
-    def commit(self) -> None:
-        """Make the trial state the committed state.  Raises ``RuntimeError`` without one."""
-        if self._trial is None:
-            raise RuntimeError(f"{self.name}: commit() without a trial state (call update first)")
-        self._committed, self._trial = self._trial, None
-
-    def revert(self) -> None:
-        """Drop the trial state (step cut); the committed state is untouched."""
-        self._trial = None
 
     # ----------------------------------------------------------------- update
     def _points(self, label: str, v: ArrayLike, ncomps: tuple[int, ...]) -> FloatArray:

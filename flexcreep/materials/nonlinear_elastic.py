@@ -69,6 +69,7 @@ from numpy.typing import ArrayLike
 from flexcreep._typing import FloatArray
 
 from .elastic import IsotropicElastic, _as_real
+from .material import Committed, SnapshotState
 from .orthotropic import Laminate, OrthotropicElastic
 from .radial_return import _first_bad, _fmt
 from .tensors import INPLANE, StressLayout, condense, isotropic_D, stress_layout
@@ -366,7 +367,7 @@ def _secant_of_J(secant: sympy.Expr | None, x: sympy.Symbol, name: str) -> sympy
     return h_of_ebar.subs(ebar, sympy.sqrt(x))
 
 
-class ElasticMaterial:
+class ElasticMaterial(SnapshotState[dict[str, FloatArray]]):
     """An elastic response on the constitutive protocol, with Eq. 39's ``eps0``, ``sigma0``.
 
     Parameters
@@ -402,8 +403,7 @@ class ElasticMaterial:
         n = len(self.layout.point)
         self.eps0 = self._field("eps0", eps0, n)
         self.sigma0 = self._field("sigma0", sigma0, n)
-        self._committed: FloatArray = self.sigma0.copy()
-        self._trial: FloatArray | None = None
+        self._committed = {"stress": self.sigma0.copy()}  # elasticity has no other history
         self._trial_strain: FloatArray | None = None  # eps - eps_th - eps0 of the last update
 
     def _field(self, label: str, v: ArrayLike | None, n: int) -> FloatArray:
@@ -416,10 +416,7 @@ class ElasticMaterial:
             raise ValueError(f"{self.name}.{label}: need finite values")
         return np.array(np.broadcast_to(a, (self.n_points, n)))
 
-    @property
-    def stress(self) -> FloatArray:
-        """The committed stress [Pa] (``sigma0`` before the first commit)."""
-        return self._committed
+    stress = Committed[FloatArray]("The committed stress [Pa] (``sigma0`` before the first commit).")
 
     def update(
         self,
@@ -437,8 +434,8 @@ class ElasticMaterial:
             eps = eps - self._field("thermal_strain", thermal_strain, n)
         self._trial_strain = eps - self.eps0
         sigma, tangent = self.response.response(self._trial_strain, self.layout)
-        self._trial = sigma + self.sigma0
-        return self._trial, tangent
+        self._trial = {"stress": sigma + self.sigma0}
+        return self._trial["stress"], tangent
 
     def stored_energy(self) -> FloatArray:
         """The stored energy density [J/m³] of the last update, ``(N,)``:
@@ -448,23 +445,3 @@ class ElasticMaterial:
         e = self._trial_strain
         density: FloatArray = self.response.energy(e, self.layout) + np.einsum("pc,pc->p", self.sigma0, e)
         return density
-
-    def snapshot(self) -> dict[str, FloatArray]:
-        """The committed stress (elasticity has no other history; a checkpoint)."""
-        return {"stress": self._committed}
-
-    def restore(self, saved: dict[str, FloatArray]) -> None:
-        """Make a :meth:`snapshot` the committed state; any trial is dropped."""
-        stress = np.asarray(saved["stress"], dtype=np.float64)
-        if stress.shape != self._committed.shape:
-            raise ValueError(f"{self.name}: stress of shape {stress.shape} != {self._committed.shape}")
-        self._committed = np.array(stress)
-        self.revert()
-
-    def commit(self) -> None:
-        if self._trial is None:
-            raise RuntimeError(f"{self.name}: commit() without a trial state (call update first)")
-        self._committed, self._trial = self._trial, None
-
-    def revert(self) -> None:
-        self._trial = None

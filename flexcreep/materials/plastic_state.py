@@ -35,6 +35,7 @@ from flexcreep._typing import FloatArray
 from flexcreep.materials import tensors
 from flexcreep.materials.creep import CreepLaw
 from flexcreep.materials.elastic import IsotropicElastic
+from flexcreep.materials.material import Committed, CommittedState
 from flexcreep.materials.plasticity import RETURNS, Hardening, ReturnResult, strain_update
 from flexcreep.materials.thermal import PropertyTable
 
@@ -43,7 +44,7 @@ __all__ = ["PlasticState"]
 _MODELS = ("3d", "plane_strain", "plane_stress")
 
 
-class PlasticState:
+class PlasticState(CommittedState[dict[str, FloatArray], ReturnResult]):
     """Committed σ (full layout: 6 or 4 components), equivalent plastic strain p, backstress β,
     and mechanical strain at ``n_points`` points; ``modulus``: Young's modulus per
     point [Pa] where it varies over the body (G, K scale with modulus / material.E), None for
@@ -71,25 +72,35 @@ class PlasticState:
             raise ValueError("PlasticState: give modulus or modulus_table, not both")
         self.material, self.modulus_table = material, modulus_table
         E = material.E if modulus is None else np.asarray(modulus, dtype=float)
-        self.E: FloatArray = np.broadcast_to(np.asarray(E, dtype=float), (n_points,)).copy()  # committed E [Pa]
         self.hardening, self.model, self.criterion, self.creep = hardening, model, criterion, creep
-        self.c: FloatArray = np.zeros(n_points)  # equivalent creep strain (0 without creep)
         self.n_points = n_points
         full = 6 if model == "3d" else 4
         self._full = "3d" if model == "3d" else "plane_strain"  # the layout of the state arrays
         self._n_in = 6 if model == "3d" else 3
         self._n_strain = 3 if model == "plane_stress" else full  # the mechanical strain's components
-        self.stress: FloatArray = np.zeros((n_points, full))
+        stress = np.zeros((n_points, full))
         if initial_stress is not None:
             sigma0 = np.asarray(initial_stress, dtype=float)
             if sigma0.shape != (n_points, self._n_in) or not np.all(np.isfinite(sigma0)):
                 raise ValueError(f"initial_stress: need {n_points} finite rows of {self._n_in}, got {sigma0.shape}")
-            self.stress[:, slice(None) if model == "3d" else tensors.INPLANE] = sigma0
-        self.p: FloatArray = np.zeros(n_points)
-        self.backstress: FloatArray = np.zeros((n_points, full))
-        self._strain: FloatArray = np.zeros((n_points, self._n_strain))  # mechanical strain of the committed state
-        self.trial: ReturnResult | None = None
+            stress[:, slice(None) if model == "3d" else tensors.INPLANE] = sigma0
+        self._committed = {
+            "stress": stress,
+            "p": np.zeros(n_points),
+            "backstress": np.zeros((n_points, full)),
+            "strain": np.zeros((n_points, self._n_strain)),
+            "modulus": np.broadcast_to(np.asarray(E, dtype=float), (n_points,)).copy(),
+            "c": np.zeros(n_points),
+        }
         self._trial_strain: tuple[FloatArray, FloatArray, FloatArray] | None = None  # (mechanical, eigen, E)
+
+    name = "plastic state"
+    stress = Committed[FloatArray]("Committed stress [Pa] (full layout: 6 or 4 components).")
+    p = Committed[FloatArray]("Committed equivalent plastic strain [-], ``(N,)``.")
+    backstress = Committed[FloatArray]("Committed backstress β [Pa] (full layout).")
+    _strain = Committed[FloatArray]("Mechanical strain of the committed state (its layout).", "strain")
+    E = Committed[FloatArray]("Committed Young's modulus per point [Pa].", "modulus")
+    c = Committed[FloatArray]("Committed equivalent creep strain [-] (0 without creep), ``(N,)``.")
 
     @property
     def G(self) -> FloatArray:
@@ -156,7 +167,7 @@ class PlasticState:
             self.criterion,
             None if self.creep is None else (self.creep, self.c, t0, t1),
         )
-        self.trial, self._trial_strain = r, (mechanical, eigen, E)
+        self._trial, self._trial_strain = r, (mechanical, eigen, E)
         if self.model == "3d":
             return r.stress, r.tangent
         keep = tensors.INPLANE
@@ -204,16 +215,17 @@ class PlasticState:
             raise RuntimeError("plastic state: no trial update")
         return self.trial, self._trial_strain
 
-    def commit(self) -> None:
-        """The last trial becomes the committed state."""
-        if self.trial is None:
-            raise RuntimeError("plastic state: commit() without a trial update")
-        r, (mechanical, _, E) = self._trialled()
-        self.stress, self.p, self.backstress = r.stress, r.p, r.backstress
-        self._strain, self.E = mechanical, E
-        if r.creep_increment is not None:
-            self.c = self.c + r.creep_increment
-        self.trial = None
+    def _committed_of(self, trial: ReturnResult) -> dict[str, FloatArray]:
+        _, (mechanical, _, E) = self._trialled()
+        c = self.c if trial.creep_increment is None else self.c + trial.creep_increment
+        return {
+            "stress": trial.stress,
+            "p": trial.p,
+            "backstress": trial.backstress,
+            "strain": mechanical,
+            "modulus": E,
+            "c": c,
+        }
 
     def creep_share(self) -> FloatArray | None:
         """Per point, the creep part Δc/(Δc + Δp) of the last trial's inelastic strain increment
@@ -224,33 +236,3 @@ class PlasticState:
         dp = r.p - self.p
         total = r.creep_increment + dp
         return np.divide(r.creep_increment, total, out=np.zeros_like(total), where=total > 0)
-
-    def revert(self) -> None:
-        """Drop the trial; the committed state is untouched."""
-        self.trial = None
-
-    def snapshot(self) -> dict[str, FloatArray]:
-        """The committed state's arrays (a checkpoint: coupling.checkpoint)."""
-        return {
-            "stress": self.stress,
-            "p": self.p,
-            "backstress": self.backstress,
-            "strain": self._strain,
-            "modulus": self.E,
-            "c": self.c,
-        }
-
-    def restore(self, saved: dict[str, FloatArray]) -> None:
-        """Make a :meth:`snapshot` the committed state."""
-        for key, attr in (
-            ("stress", "stress"),
-            ("p", "p"),
-            ("backstress", "backstress"),
-            ("strain", "_strain"),
-            ("modulus", "E"),
-            ("c", "c"),
-        ):
-            if saved[key].shape != getattr(self, attr).shape:
-                raise ValueError(f"plastic state {key}: need shape {getattr(self, attr).shape}, got {saved[key].shape}")
-            setattr(self, attr, np.array(saved[key], dtype=float))
-        self.trial = None
