@@ -27,7 +27,6 @@ fem.nodal.LimitLoadReached when it cannot go on: a non-converged state is never 
 
 from __future__ import annotations
 
-import itertools
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -36,7 +35,7 @@ from dolfinx import fem
 from petsc4py import PETSc
 
 from flexcreep.fem import _compat
-from flexcreep.fem.nodal import LimitLoadReached, LoadStep, NewtonFailure
+from flexcreep.fem.nodal import LoadStep, NewtonFailure, follow_load_path
 
 if TYPE_CHECKING:
     from flexcreep.fem.body import FlexibleBody
@@ -121,33 +120,15 @@ def equilibrium_path(
     floor of the axial forces of a slender body), else by halved steps (doubled again after each
     success). A step below ``min_step`` that fails ends the path with LimitLoadReached (its
     ``factor``: the last converged one). Returns (η at the last factor, the converged steps)."""
-    factors = [float(f) for f in factors]
-    if not factors or factors[0] <= 0 or any(b <= a for a, b in itertools.pairwise(factors)):
-        raise ValueError(f"factors = {factors!r} is not allowed: need increasing load factors > 0")
-    if not min_step > 0:
-        raise ValueError(f"min_step = {min_step!r} is not allowed: need a load-factor step > 0")
-    name = force.body.name
     eta = np.zeros_like(load, dtype=float)
-    steps: list[LoadStep] = []
-    lam, step = 0.0, factors[0]
-    for target in factors:
-        while lam < target:
-            trial = min(lam + step, target)
-            try:
-                eta_trial, iterations, residuals = _newton(force, trial * load, eta, rtol, max_iterations)
-            except (NewtonFailure, FloatingPointError, np.linalg.LinAlgError) as err:
-                if trial - lam <= min_step * (1.0 + 1e-9):
-                    raise LimitLoadReached(
-                        f"body {name!r}: large-deformation equilibrium not found beyond load factor {lam:.6g}: "
-                        f"the step to {trial:.6g} failed at the minimum step {min_step:.3g} ({err})",
-                        lam,
-                        steps,
-                    ) from err
-                step = max(0.5 * (trial - lam), min_step)
-                continue
-            eta, lam = eta_trial, trial
-            steps.append(LoadStep(lam, iterations, residuals))
-            step *= 2.0
+
+    def attempt(lam: float, trial: float) -> tuple[int, list[float]]:
+        nonlocal eta
+        eta, iterations, residuals = _newton(force, trial * load, eta, rtol, max_iterations)
+        return iterations, residuals
+
+    stop = f"body {force.body.name!r}: large-deformation equilibrium not found beyond load factor"
+    steps = follow_load_path(factors, min_step, attempt, stop)  # moves eta along
     return eta, steps
 
 
@@ -163,7 +144,10 @@ def _newton(force, external, eta, rtol, max_iterations):
             raise FloatingPointError("the residual is not finite")
         if residuals[-1] <= rtol:
             return eta, iteration, residuals
-        correction = np.linalg.solve(K, R)
+        try:
+            correction = np.linalg.solve(K, R)
+        except np.linalg.LinAlgError as err:  # a singular tangent: the step fails
+            raise NewtonFailure(str(err)) from err
         eta = eta - correction
         if np.linalg.norm(correction) <= 1e-12 * np.linalg.norm(eta):
             # |R| sits at the round-off floor of internal forces far larger than their resultant

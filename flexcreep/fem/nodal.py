@@ -68,6 +68,43 @@ class LoadStep:
     residuals: list[float]
 
 
+def follow_load_path(factors, min_step: float, attempt, stop: str, record=None) -> list[LoadStep]:
+    """The step control of a proportional load path through the increasing load factors
+    ``factors`` from λ = 0: each factor in one step if ``attempt(λ0, λ1)`` (a solve from the
+    state at λ0 to λ1, returning its Newton iterations and |R_k| / |f_ext|) succeeds, else by
+    halved steps (doubled again after each success); ``record(step)`` after each converged
+    step. An attempt that fails raises NewtonFailure or FloatingPointError, leaving the state
+    at λ0; one below ``min_step`` ends the path with LimitLoadReached, its message
+    ``stop`` followed by λ0 (the last converged factor). Returns the converged steps."""
+    factors = [float(f) for f in factors]
+    if not factors or factors[0] <= 0 or any(b <= a for a, b in itertools.pairwise(factors)):
+        raise ValueError(f"factors = {factors!r} is not allowed: need increasing load factors > 0")
+    if not min_step > 0:
+        raise ValueError(f"min_step = {min_step!r} is not allowed: need a load-factor step > 0")
+    steps: list[LoadStep] = []
+    lam, step = 0.0, factors[0]
+    for target in factors:
+        while lam < target:
+            trial = min(lam + step, target)
+            try:
+                iterations, residuals = attempt(lam, trial)
+            except (NewtonFailure, FloatingPointError) as err:
+                if trial - lam <= min_step * (1.0 + 1e-9):  # (λ + Δ) − λ is Δ up to round-off
+                    raise LimitLoadReached(
+                        f"{stop} {lam:.6g}: the step to {trial:.6g} failed at the minimum step {min_step:.3g} ({err})",
+                        lam,
+                        steps,
+                    ) from err
+                step = max(0.5 * (trial - lam), min_step)
+                continue
+            lam = trial
+            steps.append(LoadStep(lam, iterations, residuals))
+            if record is not None:
+                record(steps[-1])
+            step *= 2.0
+    return steps
+
+
 def on_every_rank(comm, update, *args):
     """``update(*args)`` (a point-wise update of this rank's points) on every rank, failing on
     all of them if it fails (FloatingPointError) on any: a point that fails on one rank must
@@ -254,52 +291,33 @@ class NodalStatics:
         ``record(step)``; a failed one reverts it and restores u. A step below ``min_step``
         that fails ends the path with LimitLoadReached (λ the last converged factor, named
         ``label`` in the message). Returns the converged steps."""
-        factors = [float(f) for f in factors]
-        if not factors or factors[0] <= 0 or any(b <= a for a, b in itertools.pairwise(factors)):
-            raise ValueError(f"factors = {factors!r} is not allowed: need increasing load factors > 0")
-        if not min_step > 0:
-            raise ValueError(f"min_step = {min_step!r} is not allowed: need a load-factor step > 0")
         u = _compat.petsc_vec(self.u)
         external = load.duplicate()
-        steps: list[LoadStep] = []
-        lam, step = 0.0, factors[0]
-        for target in factors:
-            while lam < target:
-                trial = min(lam + step, target)
-                load.copy(external)
-                external.scale(trial)
-                saved = u.copy()
-                try:
-                    iterations = self.solve(
-                        lambda eps, t0=lam, t1=trial: material.update(eps, None, t0, t1, T),
-                        external,
-                        rtol,
-                        max_iterations,
-                    )
-                except (NewtonFailure, FloatingPointError) as err:
-                    material.revert()
-                    saved.copy(u)
-                    self.u.x.scatter_forward()
-                    saved.destroy()
-                    if trial - lam <= min_step * (1.0 + 1e-9):  # (λ + Δ) − λ is Δ up to round-off
-                        external.destroy()
-                        raise LimitLoadReached(
-                            f"body {self.body.name!r}: limit load reached at {label} = {lam:.6g}: the step to "
-                            f"{trial:.6g} failed at the minimum step {min_step:.3g} ({err})",
-                            lam,
-                            steps,
-                        ) from err
-                    step = max(0.5 * (trial - lam), min_step)
-                    continue
+
+        def attempt(lam: float, trial: float) -> tuple[int, list[float]]:
+            load.copy(external)
+            external.scale(trial)
+            saved = u.copy()
+            try:
+                iterations = self.solve(
+                    lambda eps: material.update(eps, None, lam, trial, T), external, rtol, max_iterations
+                )
+            except (NewtonFailure, FloatingPointError):
+                material.revert()
+                saved.copy(u)
+                self.u.x.scatter_forward()
+                raise
+            finally:
                 saved.destroy()
-                material.commit()
-                lam = trial
-                steps.append(LoadStep(lam, iterations, list(self.residuals)))
-                if record is not None:
-                    record(steps[-1])
-                step *= 2.0
-        external.destroy()
-        return steps
+            material.commit()
+            return iterations, list(self.residuals)
+
+        try:
+            return follow_load_path(
+                factors, min_step, attempt, f"body {self.body.name!r}: limit load reached at {label} =", record
+            )
+        finally:
+            external.destroy()
 
     def load_vector(self, stress: np.ndarray) -> PETSc.Vec:
         """∫ Bᵀ σ dV of a stress given at the points (e.g. D ε*, an eigenstrain's load)."""
