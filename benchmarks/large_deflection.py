@@ -27,13 +27,10 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-import matplotlib  # noqa: E402
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from benchmarks.core import banner, bench_args, cli_run, finish, table  # noqa: E402
+from demos.large_deflection import plot_tip  # noqa: E402
 from flexcreep.io.probes import read_csv  # noqa: E402
 
 SCENE = ROOT / "demos" / "large_deflection.toml"
@@ -67,23 +64,6 @@ def case(name: str, overrides: list[str], t_end: float, folder: Path) -> dict:
         "ux": data[:, header.index("link_tip_ux")].tolist(),
         "uy": data[:, header.index("link_tip_uy")].tolist(),
     }
-
-
-def plot(results: dict, path: Path) -> None:
-    fig, (ax, ax2) = plt.subplots(2, 1, figsize=(8.5, 6.5), sharex=True)
-    for name, r in results.items():
-        ax.plot(r["t"], r["uy"], linewidth=1.4, label=f"{name}: {r['microseconds_per_step'] / 1e3:.3g} ms/step")
-        ax2.plot(r["t"], r["ux"], linewidth=1.4, label=name)
-    ax.set_ylabel("tip_uy [m] (body frame)")
-    ax.set_title("demos/large_deflection.toml: tip displacement (inner step cost in the legend)")
-    ax2.set_ylabel("tip_ux [m]")
-    ax2.set_xlabel("t [s]")
-    for a in (ax, ax2):
-        a.grid(True, alpha=0.3)
-        a.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
 
 
 def main(argv=None) -> int:
@@ -134,7 +114,11 @@ def main(argv=None) -> int:
         f"inner step: large/modal = {large['microseconds_per_step'] / modal['microseconds_per_step']:.0f}×; "
         f"CLI per step: {large['cli_ms_per_step'] / modal['cli_ms_per_step']:.0f}×",
     )
-    plot(results, out / "large_deflection_tip.png")
+    plot_tip(
+        {f"{name}: {r['microseconds_per_step'] / 1e3:.3g} ms/step": r for name, r in results.items()},
+        "demos/large_deflection.toml: tip displacement (inner step cost in the legend)",
+        out / "large_deflection_tip.png",
+    )
     payload = {"t_end": t_end, "cases": {k: {"overrides": v, **results[k]} for k, v in CASES.items()}, "table": text}
     return finish(out, "large_deflection.json", [str(out / "large_deflection_tip.png")], payload, info, t_start)
 

@@ -80,6 +80,25 @@ def side_by_side(pictures: list[Path], captions: list[str], path: Path) -> None:
     canvas.save(path)
 
 
+def plot_tip(curves: dict[str, dict], title: str, path: Path) -> None:
+    """The tip displacements over time (``curves``: legend label -> ``t``, ``ux``, ``uy`` [s, m]):
+    transverse ``tip_uy`` above, the shortening ``tip_ux`` below (benchmarks/large_deflection.py draws it too)."""
+    fig, (ax, ax2) = plt.subplots(2, 1, figsize=(8.5, 6.5), sharex=True)
+    for label, r in curves.items():
+        ax.plot(r["t"], r["uy"], linewidth=1.5, label=label)
+        ax2.plot(r["t"], r["ux"], linewidth=1.5, label=label)
+    ax.set_ylabel("tip_uy [m] (body frame)")
+    ax.set_title(title)
+    ax2.set_ylabel("tip_ux [m] (shortening)")
+    ax2.set_xlabel("t [s]")
+    for a in (ax, ax2):
+        a.grid(True, alpha=0.3)
+        a.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--t-end", type=float, default=0.3, help="end time [s] (default 0.3, the scene's)")
@@ -109,20 +128,8 @@ def main(argv=None) -> int:
             say(f"wrote {out / 'peaks.png'} (left: large deformation, right: modal)")
         else:
             say(f"no peak pictures to put side by side: {runs['large']['summary'].get('pictures')}")
-        fig, (ax, ax2) = plt.subplots(2, 1, figsize=(8.5, 6.5), sharex=True)
-        for kind, r in runs.items():
-            ax.plot(r["t"], r["uy"], linewidth=1.5, label=LABELS[kind])
-            ax2.plot(r["t"], r["ux"], linewidth=1.5, label=LABELS[kind])
-        ax.set_ylabel("tip_uy [m] (body frame)")
-        ax.set_title("Thin link spun up to 60 rad/s in 0.1 s: tip displacement")
-        ax2.set_ylabel("tip_ux [m] (shortening)")
-        ax2.set_xlabel("t [s]")
-        for a in (ax, ax2):
-            a.grid(True, alpha=0.3)
-            a.legend(fontsize=8)
-        fig.tight_layout()
-        fig.savefig(out / "tip_deflection.png", dpi=130)
-        plt.close(fig)
+        curves = {LABELS[kind]: r for kind, r in runs.items()}
+        plot_tip(curves, "Thin link spun up to 60 rad/s in 0.1 s: tip displacement", out / "tip_deflection.png")
         say(f"wrote {out / 'tip_deflection.png'}; run outputs in {out / 'large'} and {out / 'modal'}")
     return 0
 
