@@ -25,18 +25,19 @@ K = np.diag([10.0, 40.0, 90.0])
 GRAVITY = np.array([0.3, -9.81, 0.5])
 
 
-def point_mass_body() -> ReducedBody:
-    m = masses
+def point_mass_body(m=masses, points=X, Phi=PHI, stiffness=K, name="points") -> ReducedBody:
+    """Point masses ``m`` at ``points`` (body frame) with the modal displacements ``Phi``
+    (N, 3, n) and the modal stiffness ``stiffness``: its invariants exactly, as sums over the points."""
     return ReducedBody(
-        name="points",
+        name=name,
         mass=m.sum(),
-        S=np.einsum("i,ia->a", m, X),
-        J=np.einsum("i,ia,ib->ab", m, X, X),
-        C=np.einsum("i,iak->ak", m, PHI),
-        D=np.einsum("i,ia,ibk->abk", m, X, PHI),
-        E=np.einsum("i,iak,ibl->abkl", m, PHI, PHI),
-        K=K,
-        omegas=np.sqrt(np.diag(K)),
+        S=np.einsum("i,ia->a", m, points),
+        J=np.einsum("i,ia,ib->ab", m, points, points),
+        C=np.einsum("i,iak->ak", m, Phi),
+        D=np.einsum("i,ia,ibk->abk", m, points, Phi),
+        E=np.einsum("i,iak,ibl->abkl", m, Phi, Phi),
+        K=stiffness,
+        omegas=np.sqrt(np.diag(stiffness)),
     )
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
+from test_floating_frame import point_mass_body
 
 from flexcreep.multibody.held_pose import held_pose
 from flexcreep.multibody.motion import PrescribedAngle
@@ -19,18 +20,7 @@ def cloud(masses, points, n_modes=0) -> ReducedBody:
     undeformed pose must not feel)."""
     m, P = np.asarray(masses, dtype=float), np.asarray(points, dtype=float)
     Phi = np.random.default_rng(3).normal(size=(len(m), 3, n_modes))
-    K = np.diag(np.arange(1.0, n_modes + 1) * 50.0)
-    return ReducedBody(
-        name="cloud",
-        mass=m.sum(),
-        S=m @ P,
-        J=np.einsum("i,ia,ib->ab", m, P, P),
-        C=np.einsum("i,iak->ak", m, Phi),
-        D=np.einsum("i,ia,ibk->abk", m, P, Phi),
-        E=np.einsum("i,iak,ibl->abkl", m, Phi, Phi),
-        K=K,
-        omegas=np.sqrt(np.diag(K)),
-    )
+    return point_mass_body(m, P, Phi, np.diag(np.arange(1.0, n_modes + 1) * 50.0), "cloud")
 
 
 def test_tip_loads_of_a_spatial_chain_match_the_direct_statics():
