@@ -3,13 +3,11 @@ bodies (modes.count = 0) alone and on a flexible parent."""
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 from bodies import make_body
 from mpi4py import MPI
-from scipy.integrate import solve_ivp
+from references.pendulum import rigid_double_pendulum
 
 from flexcreep.coupling.run import frequencies, run
 from flexcreep.io.probes import read_csv
@@ -23,22 +21,7 @@ RHO, L, H, TH, G = 7850.0, 1.0, 0.1, 0.01, 9.81
 ALU = IsotropicElastic(E=7.0e10, nu=0.33, density=2700.0)
 
 
-def rigid_double_pendulum(phi0, t):
-    """Two uniform rectangular links (closed-form mass m = ρLht, first moment S = mL/2 and
-    inertia about the pivot I = m(L²/3 + h²/12)), hinged end to end, angles φ from the x
-    axis, gravity −y; Lagrange's equations, scipy DOP853 at rtol 1e-10."""
-    m = RHO * L * H * TH
-    S, I = m * L / 2, m * (L**2 / 3 + H**2 / 12)
-
-    def rhs(_, y):
-        p1, p2, w1, w2 = y
-        c, s = math.cos(p1 - p2), math.sin(p1 - p2)
-        Mm = np.array([[I + m * L**2, L * S * c], [L * S * c, I]])
-        f = np.array([-L * S * s * w2**2 - G * (S + m * L) * math.cos(p1), L * S * s * w1**2 - G * S * math.cos(p2)])
-        return [w1, w2, *np.linalg.solve(Mm, f)]
-
-    sol = solve_ivp(rhs, (0, t[-1]), [*phi0, 0.0, 0.0], t_eval=t, method="DOP853", rtol=1e-10, atol=1e-12)
-    return sol.y[0], sol.y[1]
+MASS = RHO * L * H * TH  # one link's, closed form (mass m = ρLht)
 
 
 def test_stiff_two_link_pendulum_matches_the_rigid_one():
@@ -78,7 +61,7 @@ def test_stiff_two_link_pendulum_matches_the_rigid_one():
             p2 = p1 + first.probes["tip_rotation"][2] @ s.q[tree.modal_index[0]] + s.q[1]
             times.append(s.t)
             angles.append((p1, p2))
-    ref1, ref2 = rigid_double_pendulum(phi0, np.array(times))
+    ref1, ref2 = rigid_double_pendulum(phi0, np.array(times), L, MASS, L, H)
     angles = np.array(angles)
     error = max(np.abs(angles[:, 0] - ref1).max(), np.abs(angles[:, 1] - ref2).max())
     print(f"stiff two-link pendulum: max angle deviation from the rigid one {error:.2e} rad")
@@ -159,7 +142,7 @@ def test_rigid_fe_bodies_are_the_rigid_double_pendulum():
     assert tree.n == 2  # the two hinge angles only
     phi0 = (-0.3, 0.4)
     coarse, fine = (double_pendulum_angles(tree, phi0, dt) for dt in (1e-3, 5e-4))
-    reference = np.array(rigid_double_pendulum(phi0, np.linspace(0.0, 2.0, 101))).T
+    reference = np.array(rigid_double_pendulum(phi0, np.linspace(0.0, 2.0, 101), L, MASS, L, H)).T
     errors = [np.abs(a - reference).max() for a in (coarse, fine)]
     extrapolated = np.abs((4 * fine - coarse) / 3 - reference).max()
     print(
@@ -281,7 +264,7 @@ def test_rigid_double_pendulum_scene(tmp_path):
     ]
     phi1 = data[:, header.index("upper_angle")]
     phi2 = phi1 + data[:, header.index("lower_angle")]
-    ref1, ref2 = rigid_double_pendulum((-0.3, 0.4), data[:, 0])
+    ref1, ref2 = rigid_double_pendulum((-0.3, 0.4), data[:, 0], L, MASS, L, H)
     error = max(np.abs(phi1 - ref1).max(), np.abs(phi2 - ref2).max())
     print(f"rigid double pendulum scene: max angle error {error:.2e} rad")
     assert error < 1e-4

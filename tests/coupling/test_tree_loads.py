@@ -17,7 +17,7 @@ from bodies import make_body
 from dolfinx import fem, mesh
 from mpi4py import MPI
 from references.beams import euler_bernoulli_cantilever_roots
-from scipy.integrate import solve_ivp
+from references.pendulum import rigid_double_pendulum
 from scipy.signal import find_peaks
 
 from flexcreep.coupling.run import Timer, prepare_bodies, run, tree_bodies
@@ -211,23 +211,6 @@ def test_point_maps_follow_the_first_cantilever_mode():
     )
     assert ratio == pytest.approx(shape(L / 2) / shape(L), rel=1e-2)
     assert turn == pytest.approx(slope / shape(L), rel=1e-2)
-
-
-def rigid_double_pendulum(phi0, t, hinge, m, length, height):
-    """Two uniform rectangular links (mass m, first moment S = m l/2, inertia about the pivot
-    I = m(l²/3 + h²/12)), the second hinged on the first's axis at distance ``hinge`` from its
-    pivot, angles φ from the x axis, gravity −y; Lagrange's equations (DOP853, rtol 1e-10)."""
-    S, I, a, g = m * length / 2, m * (length**2 / 3 + height**2 / 12), hinge, 9.81
-
-    def rhs(_, y):
-        p1, p2, w1, w2 = y
-        c, s = math.cos(p1 - p2), math.sin(p1 - p2)
-        Mm = np.array([[I + m * a**2, a * S * c], [a * S * c, I]])
-        f = np.array([-a * S * s * w2**2 - g * (S + m * a) * math.cos(p1), a * S * s * w1**2 - g * S * math.cos(p2)])
-        return [w1, w2, *np.linalg.solve(Mm, f)]
-
-    sol = solve_ivp(rhs, (0, t[-1]), [*phi0, 0.0, 0.0], t_eval=t, method="DOP853", rtol=1e-10, atol=1e-12)
-    return sol.y[0], sol.y[1]
 
 
 def test_child_hinged_at_mid_length_swings_like_the_rigid_pendulum():
