@@ -8,11 +8,11 @@ import shutil
 import subprocess
 from pathlib import Path
 
-import meshio
 import numpy as np
 import pytest
 from cli_runs import serial_and_two_ranks
 
+from flexcreep.io.pictures import read_series  # meshio's time-series reader
 from flexcreep.io.probes import read_csv
 
 ROOT = Path(__file__).parents[2]
@@ -50,17 +50,6 @@ def runs(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("xdmf")
     serial_and_two_ranks(tmp, SCENE)
     return tmp
-
-
-def read_series(path: Path):
-    """(points, cells, [(t, point data, cell data) per step]) through meshio's time-series reader."""
-    with meshio.xdmf.TimeSeriesReader(path) as reader:
-        points, (block,) = reader.read_points_cells()
-        steps = []
-        for k in range(reader.num_steps):
-            t, point_data, cell_data = reader.read_data(k)
-            steps.append((t, point_data, {name: values[0] for name, values in cell_data.items()}))
-    return points, block.data, steps
 
 
 def test_meshio_reads_every_field_at_every_step(runs):
