@@ -167,7 +167,8 @@ def test_a_resumed_run_equals_the_uninterrupted_one(tmp_path, case):
     where the run resumed."""
     scene, sets = CASES[case]
     dt = schema.load(scene, sets)["simulation"]["dt"]
-    sets = [*sets, f"output.checkpoint_every={37 * dt!r}"]
+    # none by wall time (every 60 s by default), which a loaded machine would add
+    sets = [*sets, f"output.checkpoint_every={37 * dt!r}", "output.checkpoint_wall=0"]
     whole, folder = tmp_path / "whole", tmp_path / "resumed"
     summary = run_scene(scene, whole, sets)
     shutil.copytree(whole, folder)
