@@ -19,6 +19,7 @@ from flexcreep.coupling.material_bodies import MaterialBody
 from flexcreep.fem.plastic_corrections import add_plastic_corrections
 from flexcreep.materials import tensors
 from flexcreep.materials.plastic_state import PlasticState
+from flexcreep.multibody.integrators import solve_linear
 
 
 class PlasticBody(MaterialBody):
@@ -84,7 +85,7 @@ class PlasticBody(MaterialBody):
         f, _ = self.force(eta, t)  # a trial at the committed state: f(η) exactly
         self.state.revert()
         # finite deformation unloads along its own path (Newton), small strain in one linear step
-        residual = self.force.unloaded(eta, t) if self.bridge.large else eta - np.linalg.solve(reduced.K, f)
+        residual = self.force.unloaded(eta, t) if self.bridge.large else eta - solve_linear(reduced.K, f)
         tip = reduced.probes["tip"][:dim]
         p, w, comm = self.state.p, self.bridge.weights, self.comm
         plastic = p > 0

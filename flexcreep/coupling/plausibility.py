@@ -35,6 +35,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from flexcreep.io.probes import ProbeSeries
+from flexcreep.multibody.integrators import solve_linear
 
 ENERGIES = ("energy_kinetic", "energy_strain", "energy_gravity", "energy_springs")
 #: the probe columns (by their ending) of the work put into the tree, and of the energy taken out
@@ -83,7 +84,7 @@ def deflection_energy(bodies, ratio: float) -> float:
         if b.reduced.rigid:
             continue
         tip = b.reduced.probes["tip"][: b.fe.dim]
-        compliance = tip @ np.linalg.solve(b.reduced.K, tip.T)
+        compliance = tip @ solve_linear(b.reduced.K, tip.T)
         energy += 0.5 * (ratio * b.plan.geometry.length) ** 2 / np.linalg.eigvalsh(compliance)[-1]
     return float(energy)
 

@@ -39,6 +39,7 @@ from flexcreep.coupling.tree_phases import creep_eigenstrains, held_load
 from flexcreep.coupling.work import SourceWork
 from flexcreep.fem._compat import DOLFINX_VERSION
 from flexcreep.fem.body import FlexibleBody
+from flexcreep.fem.dynamics_solver import newton_solver
 from flexcreep.fem.large_deformation import GreenLagrangeForce, large_deformation_force
 from flexcreep.fem.mesh import link_mesh, msh_path
 from flexcreep.fem.nodal_body import bridge_for
@@ -52,7 +53,7 @@ from flexcreep.io.xdmf import BodyXDMF
 from flexcreep.multibody.body import EigenstrainLoad
 from flexcreep.multibody.held_pose import HeldPose, rigid_part
 from flexcreep.multibody.held_pose import held_pose as tree_held_pose
-from flexcreep.multibody.integrators import GeneralizedAlpha, State
+from flexcreep.multibody.integrators import GeneralizedAlpha, LinearSolver, State
 from flexcreep.multibody.loads import AppliedLoad, load_work, modal_damping, rayleigh_damping
 from flexcreep.multibody.reduced_body import ReducedBody
 from flexcreep.multibody.system import SwingingLink, link_class
@@ -510,16 +511,17 @@ def run(
         return _run(plan, folder, comm, progress, checkpoints, pictures, report)
 
 
-def start(plan: RunPlan, system) -> tuple[GeneralizedAlpha, State]:
+def start(plan: RunPlan, system, linear_solver: LinearSolver | None = None) -> tuple[GeneralizedAlpha, State]:
     """The integrator of the plan and the system's state at t = 0 (joints and slides at their
-    initial values, the elastic state as ``plan.initial`` says)."""
+    initial values, the elastic state as ``plan.initial`` says); ``linear_solver``: its Newton
+    corrections' (None: dense LU; fem.dynamics_solver.newton_solver for nodal bodies)."""
     q0, u0 = np.zeros(system.n), np.zeros(system.n)
     for j, i in system.joint_index.items():
         q0[i], u0[i] = plan.bodies[j].initial_angle, plan.bodies[j].initial_rate
     for j, i in system.slide_index.items():
         q0[i], u0[i] = plan.bodies[j].initial_slide, plan.bodies[j].initial_slide_rate
     q0 = system.initial_coordinates(plan.initial, 0.0, q0, u0)
-    integrator = GeneralizedAlpha(plan.rho_inf, plan.dt, rtol=plan.newton_rtol)
+    integrator = GeneralizedAlpha(plan.rho_inf, plan.dt, rtol=plan.newton_rtol, linear_solver=linear_solver)
     return integrator, integrator.initial_state(system, 0.0, q0, u0)
 
 
@@ -536,7 +538,7 @@ def _run(
     t_start = time.perf_counter()
     bodies = prepare_bodies(plan, comm, timer, out, progress, checkpoints)
     system = multibody_system(plan, tree_bodies(plan, bodies, timer))
-    integrator, state = start(plan, system)
+    integrator, state = start(plan, system, newton_solver([b.reduced for b in bodies], comm))
     probes = Probes(plan, bodies, system, out)
     warn = partial(print, "flexcreep: warning: implausible:", file=sys.stderr) if comm.rank == 0 else lambda _: None
     checks = plausibility.of_run(plan.plausibility, bodies, probes.series, warn)

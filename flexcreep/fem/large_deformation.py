@@ -37,6 +37,7 @@ from petsc4py import PETSc
 
 from flexcreep.fem import _compat
 from flexcreep.fem.nodal import LimitLoadReached, LoadStep, NewtonFailure
+from flexcreep.multibody.integrators import solve_linear
 
 if TYPE_CHECKING:
     from flexcreep.fem.body import FlexibleBody
@@ -163,7 +164,7 @@ def _newton(force, external, eta, rtol, max_iterations):
             raise FloatingPointError("the residual is not finite")
         if residuals[-1] <= rtol:
             return eta, iteration, residuals
-        correction = np.linalg.solve(K, R)
+        correction = solve_linear(K, R)
         eta = eta - correction
         if np.linalg.norm(correction) <= 1e-12 * np.linalg.norm(eta):
             # |R| sits at the round-off floor of internal forces far larger than their resultant

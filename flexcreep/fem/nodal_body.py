@@ -5,11 +5,15 @@ joint face, as for the modes), component-major: η = [u_x of every free node, u_
 The multibody layer integrates it as a ReducedBody whose basis is the identity on those
 dofs, so its invariants are the full mesh's inertia: C and D are assembled load vectors, K
 the stiffness matrix, E the scalar mass matrix m_ij = ∫N_i N_j dm (multibody.reduced_body
-.NodalCoupling), probe and site maps the assembled functionals. Everything is dense and
-replicated on every rank, as the modal arrays are, so the time loop runs unchanged.
+.NodalCoupling), probe and site maps the assembled functionals. Its n × n operators (K, m,
+K_σ, the tangent of a point material) are sparse (scipy CSR, the mesh's pattern) and its
+vectors dense, replicated on every rank as the modal arrays are, so a time step costs
+O(nonzeros); the Newton corrections are solved by a distributed PETSc KSP
+(fem.dynamics_solver).
 
 MPI: the free nodes are numbered by their global index (PETSc's ownership order), each rank
-contributes the rows it owns and an allreduce makes the dense arrays whole on every rank;
+contributes the rows it owns and an allreduce (vectors) or an allgather of the owned entries
+(matrices) makes the arrays whole on every rank;
 a Function is written from η on the local nodes, owned and ghost, with no communication.
 The numbering differs between 1 and 2 ranks, so coordinates are not comparable across
 rank counts, but everything derived from them (probes, energies, fields) is.
@@ -20,6 +24,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 import numpy as np
+import scipy.sparse
 import ufl
 from dolfinx import fem
 from mpi4py import MPI
@@ -30,6 +35,7 @@ from flexcreep.fem.large_deformation import green_lagrange
 from flexcreep.fem.nodal import NewtonFailure, on_every_rank
 from flexcreep.fem.quadrature import QuadratureBridge, voigt_of_tensor, voigt_strain
 from flexcreep.materials import tensors
+from flexcreep.multibody.integrators import solve_linear
 
 if TYPE_CHECKING:
     from flexcreep.fem.body import FlexibleBody
@@ -71,15 +77,16 @@ class NodalCoordinates:
         out[self._owned_rows[rows]] = b.array[rows]
         return self.comm.allreduce(out, op=MPI.SUM)
 
-    def matrix(self, A: PETSc.Mat) -> np.ndarray:
-        """The free block of an assembled matrix, dense (n, n) on every rank."""
+    def matrix(self, A: PETSc.Mat) -> scipy.sparse.csr_matrix:
+        """The free block of an assembled matrix, sparse (n, n) on every rank."""
         indptr, columns, values = A.getValuesCSR()
-        out = np.zeros((self.n, self.n))
         rows = np.repeat(self._owned_rows, np.diff(indptr))
         cols = self._coordinate(columns // self.bs, columns % self.bs)
         keep = (rows >= 0) & (cols >= 0)
-        np.add.at(out, (rows[keep], cols[keep]), values[keep])
-        return self.comm.allreduce(out, op=MPI.SUM)
+        owned = (rows[keep], cols[keep], values[keep])
+        parts = self.comm.allgather(owned) if self.comm.size > 1 else [owned]
+        r, c, v = (np.concatenate(x) for x in zip(*parts))
+        return scipy.sparse.csr_matrix((v, (r, c)), shape=(self.n, self.n))
 
     def write(self, eta: np.ndarray, out: fem.Function) -> fem.Function:
         """u = the displacement of coordinates η, written into ``out`` on this rank's nodes
@@ -90,22 +97,22 @@ class NodalCoordinates:
         return out
 
 
-def nodal_invariants(body: FlexibleBody, coordinates: NodalCoordinates) -> tuple[np.ndarray, np.ndarray]:
+def nodal_invariants(body: FlexibleBody, coordinates: NodalCoordinates):
     """The stiffness matrix on the free dofs (n, n) and the scalar mass m_ij = ∫N_i N_j dm
-    over the free nodes of a nodal body (its ``coordinates``): its K and E (NodalCoupling)."""
+    over the free nodes of a nodal body (its ``coordinates``), sparse: its K and E (NodalCoupling)."""
     u, v = ufl.TrialFunction(body.V), ufl.TestFunction(body.V)
     # ∫ u_x v_x dm couples the x components only: its x block is m
     K, m = (assembled(coordinates, form) for form in (body.stiffness_form(), body.dm(u[0] * v[0])))
     nodes = coordinates.nodes
-    return 0.5 * (K + K.T), m[:nodes, :nodes].copy()
+    return 0.5 * (K + K.T), m[:nodes, :nodes]
 
 
-def assembled(coordinates: NodalCoordinates, form) -> np.ndarray:
-    """The free block of a bilinear form's matrix, dense (n, n) on every rank."""
+def assembled(coordinates: NodalCoordinates, form) -> scipy.sparse.csr_matrix:
+    """The free block of a bilinear form's matrix, sparse (n, n) on every rank."""
     A = _compat.assemble_matrix(form, [], diagonal=0.0)
-    dense = coordinates.matrix(A)
+    matrix = coordinates.matrix(A)
     A.destroy()
-    return dense
+    return matrix
 
 
 def initial_stress_terms(body: FlexibleBody, bridge: NodalBridge, sigma0: np.ndarray | None, held: bool):
@@ -198,7 +205,7 @@ class NodalBridge(QuadratureBridge):
 
     def modal_stiffness(self, D: np.ndarray) -> np.ndarray:
         """∫ Bᵀ D B dV on the free dofs of a tangent at the points (N, ncomp, ncomp), assembled,
-        (n, n) on every rank (symmetrised: D is)."""
+        sparse (n, n) on every rank (symmetrised: D is)."""
         array = self._tangent.x.array
         array[: D.size] = D.reshape(-1)
         array[D.size :] = 0.0
@@ -335,7 +342,7 @@ class NodalInternalForce:
                 residual = f - target
                 if np.abs(residual).max() <= rtol * scale:
                     break
-                correction = np.linalg.solve(K, residual)
+                correction = solve_linear(K, residual)
                 eta = eta - correction
                 if np.abs(correction).max() <= 1e-13 * np.abs(eta).max():
                     break  # the round-off floor of internal forces far larger than their resultant

@@ -28,7 +28,7 @@ from flexcreep.multibody.reduced_body import ReducedBody
 from flexcreep.multibody.system import ModalLoad, ProbeState, SwingingLink
 
 if TYPE_CHECKING:
-    from flexcreep.multibody.tree import JointMotion
+    from flexcreep.multibody.tree import JointMotion, TreeBody
 
 #: kernel status codes
 CONVERGED, NOT_FINITE, SINGULAR = 0, 1, 2
@@ -295,6 +295,14 @@ class CompiledLink(SwingingLink):
         )
         self._zero = np.zeros(n)
         self._probed: tuple[FloatArray, FloatArray] | None = None  # (q of the last step's new state, its probe values)
+
+    @classmethod
+    def of_tree(cls, bodies: list[TreeBody], gravity: FloatArray) -> SwingingLink | None:
+        """As SwingingLink.of_tree, compiled for a modal link; a nodal link (its n × n terms
+        sparse, which the kernels' dense arrays are not) takes SwingingLink."""
+        if len(bodies) == 1 and bodies[0].body.nodal:
+            return SwingingLink.of_tree(bodies, gravity)
+        return super().of_tree(bodies, gravity)
 
     def _motion(self, t: float) -> FloatArray:
         m = self.motion

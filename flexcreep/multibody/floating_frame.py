@@ -20,7 +20,7 @@ so the joint's generalized constraint force is the axis component of the moment 
 the inertia and gravity forces about the joint; the reaction force is ∫(a − g) dm.
 Every term costs O(n²) per step: the mesh never enters. A nodal body (its coordinates the
 free nodal displacements, reduced_body.NodalCoupling) has the same terms, with E contracted
-from its scalar mass matrix instead of a 4-index array.
+from its scalar mass matrix instead of a 4-index array, every n × n term sparse (O(nonzeros)).
 """
 
 from __future__ import annotations
@@ -29,6 +29,7 @@ from dataclasses import dataclass
 from typing import cast
 
 import numpy as np
+import scipy.sparse
 
 from flexcreep._typing import FloatArray
 from flexcreep.multibody.body import EigenstrainLoad, ElasticEquation, InternalForce, Moments
@@ -84,7 +85,10 @@ class ModalBodyTerms:
         # K_σ of the general unit states the body was reduced with, stacked (states, n·n)
         general = [i for i, name in enumerate(GENERAL_STATES) if name in body.K_sigma]
         self._K_sigma_index = np.array(general, dtype=int)
-        self._K_sigma = np.array([body.K_sigma[GENERAL_STATES[i]].reshape(n * n) for i in general])
+        if self._nodal is not None:  # sparse: summed term by term
+            self._K_sigma_list = [body.K_sigma[GENERAL_STATES[i]] for i in general]
+        else:
+            self._K_sigma = np.array([body.K_sigma[GENERAL_STATES[i]].reshape(n * n) for i in general])
         self.stiffens = bool(general)
 
     def contract(self, Omega: FloatArray) -> FloatArray:
@@ -138,6 +142,11 @@ class ModalBodyTerms:
             zero if tip_force is None else tip_force,
             zero if tip_moment is None else tip_moment,
         )
+        if self._nodal is not None:
+            return sum(
+                (ci * K for ci, K in zip(c[self._K_sigma_index].tolist(), self._K_sigma_list)),
+                scipy.sparse.csr_matrix((self.n, self.n)),
+            )
         K_G: FloatArray = (c[self._K_sigma_index] @ self._K_sigma).reshape(self.n, self.n)
         return K_G
 
@@ -181,7 +190,7 @@ class ModalBodyTerms:
         w_tilde = skew(frame.omega)
         rot = np.sum((w_tilde.T @ w_tilde) * Jw)  # Σ ω̃_ab ω̃_ac Jw[b,c]
         cross = 2.0 * np.sum(w_tilde * (Wd @ deta).T)  # 2 Σ ω̃_ab ∫ w_b (Φη̇)_a
-        return float(0.5 * (rot + cross + deta @ self.M @ deta))
+        return float(0.5 * (rot + cross + deta @ (self.M @ deta)))
 
     def generalized_load(self, t: float) -> FloatArray | None:
         """Φᵀ f_T(t) of the eigenstrains (None without)."""
@@ -189,7 +198,7 @@ class ModalBodyTerms:
 
     def strain_energy(self, eta: FloatArray, t: float = 0.0) -> float:
         """½ηᵀKη − f_T·η: with eigenstrains, ½∫(ε − ε*)ᵀD(ε − ε*) dV up to a constant."""
-        energy = float(0.5 * eta @ self.K @ eta) if self.internal is None else self.internal.energy(eta, t)
+        energy = float(0.5 * eta @ (self.K @ eta)) if self.internal is None else self.internal.energy(eta, t)
         if self.eigenstrain is not None:
             energy -= float(self.eigenstrain(t) @ eta)
         return energy

@@ -33,6 +33,16 @@ Residual: TypeAlias = tuple[FloatArray, FloatArray, FloatArray, FloatArray]
 States: TypeAlias = Callable[[FloatArray], tuple[FloatArray, FloatArray]]
 #: (∂R/∂q̈, ∂R/∂q̇, ∂R/∂q) -> the matrix of a Newton correction
 IterationMatrix: TypeAlias = Callable[[FloatArray, FloatArray, FloatArray], FloatArray]
+#: a Jacobian: dense, or sparse (scipy.sparse) where the system has nodal bodies
+Matrix: TypeAlias = FloatArray | scipy.sparse.spmatrix
+
+
+class LinearSolver(Protocol):
+    """A⁻¹ b for the Newton corrections: solve_linear (serial reference), or a distributed
+    PETSc KSP solve (fem.dynamics_solver.KSPSolver). A failed solve raises NewtonDivergence
+    naming its reason: the step is then refused and the caller keeps its last state."""
+
+    def __call__(self, A: Matrix, b: FloatArray) -> FloatArray: ...
 
 
 class SecondOrderSystem(Protocol):
@@ -57,7 +67,15 @@ class State:
 
 
 class GeneralizedAlpha:
-    def __init__(self, rho_inf: float, dt: float, rtol: float = 1e-10, max_iterations: int = 25):
+    def __init__(
+        self,
+        rho_inf: float,
+        dt: float,
+        rtol: float = 1e-10,
+        max_iterations: int = 25,
+        linear_solver: LinearSolver | None = None,
+    ):
+        """``linear_solver``: how a Newton correction is solved (default solve_linear)."""
         if not 0.0 <= rho_inf <= 1.0:
             raise ValueError(f"rho_inf = {rho_inf} is not allowed: need 0 <= rho_inf <= 1")
         if not dt > 0.0:
@@ -71,6 +89,7 @@ class GeneralizedAlpha:
         self.rtol = rtol
         self.max_iterations = max_iterations
         self.iterations = 0  # Newton corrections of the last solve
+        self.solve: LinearSolver = solve_linear if linear_solver is None else linear_solver
 
     def initial_state(self, system: SecondOrderSystem, t: float, q: FloatArray, v: FloatArray) -> State:
         """Consistent initial acceleration: solve R(t, q, v, q̈) = 0 for q̈."""
@@ -150,10 +169,10 @@ class GeneralizedAlpha:
                 best_norm, best, R_best, step = norm, qdd, R, 1.0
                 if slow:  # (re)linearise here
                     exact, exact_at = _difference_jacobian(system, t, states, qdd, R, delta), qdd
-                delta = solve_linear(exact if exact is not None else iteration_matrix(Mq, Cv, Kq), R)
+                delta = self.solve(exact if exact is not None else iteration_matrix(Mq, Cv, Kq), R)
             elif exact_at is not best:  # |R| grew: back to the best iterate, linearised there
                 exact, exact_at = _difference_jacobian(system, t, states, best, R_best, delta), best
-                delta = solve_linear(exact, R_best)
+                delta = self.solve(exact, R_best)
             else:  # |R| grew even along the exact Newton direction: backtrack
                 step *= 0.5
             qdd = best - step * delta
@@ -184,22 +203,20 @@ class GeneralizedAlpha:
         if not math.isfinite(R @ R):
             raise FloatingPointError(f"t = {t:g}: the residual is not finite (NaN/inf in the equations)")
         self.iterations = 1
-        return qdd - solve_linear(iteration_matrix(Mq, Cv, Kq), R)
+        return qdd - self.solve(iteration_matrix(Mq, Cv, Kq), R)
 
 
 #: an iteration must shrink |R| at least this much, or Newton switches to the exact Jacobian
 CONTRACTION = 0.25
 
-#: from this many unknowns on, an iteration matrix with few nonzeros (≤ SPARSE_FILL of its
-#: entries: a nodal body's mesh coupling) is factorised by sparse LU
-SPARSE_FROM, SPARSE_FILL = 200, 0.1
 
-
-def solve_linear(A: FloatArray, b: FloatArray) -> FloatArray:
-    """A⁻¹ b by dense LU, or by SuperLU where A is large and mostly zeros: the same solution to
-    round-off, measured 8× faster for a nodal body of 400 dofs and 39× for 2200
-    (benchmarks/README.md, nodal bodies). Modal systems stay dense (tens of unknowns)."""
-    if A.shape[0] >= SPARSE_FROM and np.count_nonzero(A) <= SPARSE_FILL * A.size:
+def solve_linear(A: Matrix, b: FloatArray) -> FloatArray:
+    """A⁻¹ b: by dense LU for a dense A (modal systems: tens of unknowns), by SuperLU for a
+    sparse one (a system with nodal bodies: their mesh-pattern blocks and the few dense rows
+    and columns of the rigid coordinates, which its fill-reducing ordering takes last, so the
+    factorisation is a Schur complement on them). A singular matrix raises (LinAlgError or
+    SuperLU's RuntimeError), never a NaN solution."""
+    if scipy.sparse.issparse(A):
         solution: FloatArray = scipy.sparse.linalg.splu(scipy.sparse.csc_matrix(A)).solve(b)
         return solution
     return np.linalg.solve(A, b)  # type: ignore[return-value, unused-ignore]
@@ -227,7 +244,7 @@ def _roundoff(A: FloatArray, x: FloatArray) -> float:
     """16 ε |(|A| |x|)|: the round-off floor of the product A x. It exceeds rtol |A x| where A x
     cancels much (a nodal body's stiffness times a smooth displacement: ‖|K||q|‖ ≫ ‖K q‖),
     and is far below it for modal systems (their K is diagonal)."""
-    return float(16.0 * np.finfo(float).eps) * _norm(np.abs(A) @ np.abs(x))
+    return float(16.0 * np.finfo(float).eps) * _norm(abs(A) @ np.abs(x))
 
 
 def _norm(x: FloatArray) -> float:

@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from flexcreep._typing import FloatArray
-from flexcreep.multibody.reduced_body import ReducedBody
+from flexcreep.multibody.reduced_body import ReducedBody, dense
 
 
 @dataclass
@@ -106,9 +106,9 @@ def modal_damping(body: ReducedBody, ratios: ArrayLike) -> FloatArray:
             f"{n} finite ratios ≥ 0 (one per mode from the lowest)"
         )
     zeta = np.concatenate([zeta, np.full(n - zeta.size, zeta[-1])])
-    M = body.M
+    M = dense(body.M)  # a nodal body's sparse M and K: its ratio damping is a dense matrix
     L = np.linalg.cholesky(M)
-    lam, W = np.linalg.eigh(np.linalg.solve(L, np.linalg.solve(L, body.K).T))  # L⁻¹ K L⁻ᵀ
+    lam, W = np.linalg.eigh(np.linalg.solve(L, np.linalg.solve(L, dense(body.K)).T))  # L⁻¹ K L⁻ᵀ
     V = np.linalg.solve(L.T, W)  # Vᵀ M V = I
     omega = np.sqrt(np.maximum(lam, 0.0))
     MV = M @ V

@@ -18,38 +18,59 @@ nodal displacements: its coordinates are those displacements, component-major
 (η = [u_x of every free node, u_y of every free node, ...]), so with N_i the scalar shape
 functions and m_ij = ∫N_i N_j dm, C[a] and D[a, b] are assembled load vectors and
 E[a, b] = e_a e_bᵀ ⊗ m (a Kronecker product), which it keeps as m alone: the 4-index array
-would need 9 n² numbers, the contractions the time loop asks for cost O(n²) from m.
+would need 9 n² numbers. Its m, K, K_σ and the contractions the time loop asks for are sparse
+(scipy.sparse CSR, the mesh's pattern), so a step costs O(nonzeros), not O(n²); only the
+vectors that couple it to the rigid motion (C, D, the probe maps) are dense.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, TypeAlias
 
 import numpy as np
+import scipy.sparse
 from numpy.typing import NDArray
 
 from flexcreep._typing import FloatArray
+
+#: a nodal body's n × n operators: sparse (CSR)
+Sparse: TypeAlias = scipy.sparse.spmatrix
+
+
+def finite(value: FloatArray | Sparse) -> bool:
+    """Whether every (stored) entry of a dense or sparse array is finite."""
+    data = value.data if scipy.sparse.issparse(value) else value
+    return bool(np.all(np.isfinite(data)))
+
+
+def dense(value: FloatArray | Sparse) -> FloatArray:
+    """A dense or sparse array as a dense one (for the rare dense algebra: eigenvalues)."""
+    return np.asarray(value.toarray() if scipy.sparse.issparse(value) else value, dtype=np.float64)
 
 
 @dataclass(frozen=True)
 class NodalCoupling:
     """E[a, b, k, l] = ∫Φ_ak Φ_bl dm of a nodal body: e_a e_bᵀ ⊗ m for a, b < ``dim`` (zero for
-    the z components of a 2-D body), m (nodes × nodes) = ∫N_i N_j dm over its free nodes."""
+    the z components of a 2-D body), m (nodes × nodes) = ∫N_i N_j dm over its free nodes,
+    kept sparse (a dense m is converted)."""
 
     dim: int  # displacement components per node (2 or 3)
-    scalar_mass: FloatArray  # (free nodes, free nodes) [kg]
+    scalar_mass: Sparse  # (free nodes, free nodes) [kg]
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "scalar_mass", scipy.sparse.csr_matrix(self.scalar_mass, dtype=float))
 
     @property
     def n(self) -> int:
         return self.dim * self.scalar_mass.shape[0]
 
-    def contract(self, Omega: FloatArray) -> FloatArray:
-        """Σ_ab Ω_ab E[a,b] (n × n)."""
+    def contract(self, Omega: FloatArray) -> Sparse:
+        """Σ_ab Ω_ab E[a,b] (n × n, sparse): Ω[:d, :d] ⊗ m."""
         d = self.dim
-        return np.asarray(np.kron(Omega[:d, :d], self.scalar_mass), dtype=np.float64)
+        return scipy.sparse.csr_matrix(scipy.sparse.kron(Omega[:d, :d], self.scalar_mass, format="csr"))
 
-    def mass(self) -> FloatArray:
+    def mass(self) -> Sparse:
         """∫ΦᵀΦ dm = I ⊗ m."""
         return self.contract(np.eye(3))
 
@@ -57,7 +78,7 @@ class NodalCoupling:
         """Σ_l E[a,b,l,k] η_l (3, 3, n): e_b ⊗ (m η_a), η_a the component-a block of η."""
         d, nodes = self.dim, self.scalar_mass.shape[0]
         out = np.zeros((3, 3, d, nodes))
-        m_eta = eta.reshape(d, nodes) @ self.scalar_mass  # row a: (m η_a)ᵀ (m symmetric)
+        m_eta = (self.scalar_mass @ eta.reshape(d, nodes).T).T  # row a: (m η_a)ᵀ (m symmetric)
         for b in range(d):
             out[:d, b, b] = m_eta
         return out.reshape(3, 3, self.n)
@@ -67,7 +88,7 @@ class NodalCoupling:
         E = np.zeros((3, 3, self.n, self.n))
         for a in range(self.dim):
             for b in range(self.dim):
-                E[a, b] = self.contract(np.outer(np.eye(3)[a], np.eye(3)[b]))
+                E[a, b] = self.contract(np.outer(np.eye(3)[a], np.eye(3)[b])).toarray()
         return E
 
 
@@ -80,12 +101,13 @@ class ReducedBody:
     C: FloatArray  # (3, n)
     D: FloatArray  # (3, 3, n)
     E: FloatArray | NodalCoupling  # (3, 3, n, n), or a nodal body's coupling
-    K: FloatArray  # (n, n) reduced stiffness [N/m per modal unit]
+    K: FloatArray | Sparse  # (n, n) reduced stiffness [N/m per modal unit]; a nodal body's sparse
     # (n,) clamped-interface natural circular frequencies [rad/s] of the basis; a nodal body's:
     # its lowest few (from its eigenproblem, for the record)
     omegas: FloatArray
     probes: dict[str, FloatArray] = field(default_factory=dict)  # name -> (3, n) modal map
-    K_sigma: dict[str, FloatArray] = field(default_factory=dict)  # unit load state -> (n, n)
+    # unit load state -> (n, n) (a nodal body's sparse)
+    K_sigma: dict[str, FloatArray | Sparse] = field(default_factory=dict)
     n_corrections: int = 0  # trailing basis vectors that are static corrections, not eigenmodes
 
     def __post_init__(self) -> None:
@@ -94,7 +116,7 @@ class ReducedBody:
         if isinstance(self.E, NodalCoupling):
             shapes.pop("E")
             m = self.E.scalar_mass
-            if not (m.shape == (n // self.E.dim,) * 2 and np.all(np.isfinite(m))):
+            if not (m.shape == (n // self.E.dim,) * 2 and finite(m)):
                 raise ValueError(f"ReducedBody.E of body {self.name!r}: need a finite square scalar mass")
             if self.omegas.size > n or self.n_corrections:
                 raise ValueError(f"nodal body {self.name!r}: at most {n} frequencies and no correction vectors")
@@ -102,11 +124,14 @@ class ReducedBody:
             value = getattr(self, key)
             if value.shape != shape:
                 raise ValueError(f"ReducedBody.{key} has shape {value.shape}, expected {shape}")
-            if not np.all(np.isfinite(value)):
+            if not finite(value):
                 raise FloatingPointError(f"ReducedBody.{key} of body {self.name!r} is not finite")
         for key, value in self.K_sigma.items():
-            if value.shape != (n, n) or not np.all(np.isfinite(value)):
+            if value.shape != (n, n) or not finite(value):
                 raise ValueError(f"ReducedBody.K_sigma[{key!r}] must be a finite ({n}, {n}) array")
+        if isinstance(self.E, NodalCoupling):  # sparse n × n operators (a dense one is converted)
+            self.K = scipy.sparse.csr_matrix(self.K)
+            self.K_sigma = {key: scipy.sparse.csr_matrix(value) for key, value in self.K_sigma.items()}
         self.M = self.E.mass() if isinstance(self.E, NodalCoupling) else np.einsum("aakl->kl", self.E)  # ∫ΦᵀΦ dm
 
     @property

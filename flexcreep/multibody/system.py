@@ -17,12 +17,13 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, TypeAlias
 
 import numpy as np
+import scipy.sparse
 
 from flexcreep._typing import ComplexArray, FloatArray, IndexArray
 from flexcreep.multibody.body import EigenstrainLoad
 from flexcreep.multibody.floating_frame import FrameMotion, ModalBodyTerms, skew
-from flexcreep.multibody.integrators import Residual
-from flexcreep.multibody.reduced_body import ReducedBody
+from flexcreep.multibody.integrators import Residual, solve_linear
+from flexcreep.multibody.reduced_body import ReducedBody, dense
 
 if TYPE_CHECKING:
     from flexcreep.multibody.tree import JointMotion, TreeBody
@@ -97,12 +98,13 @@ class SwingingLink:
         self._load_Z = Z.reshape(9) @ self.terms._Dt9  # rigid-body load per unit θ̈
         self._load_ZZ = ZZ.reshape(9) @ self.terms._Dt9  # ... per unit θ̇²
         self._Ct = np.ascontiguousarray(body.C.T)
-        # Geometric stiffening: K_σ of the unit states the body was reduced with (else 0).
-        zero = np.zeros((self.n, self.n))
+        # Geometric stiffening: K_σ of the unit states the body was reduced with (else 0; sparse
+        # for a nodal body, whose every n × n term is: its step costs O(nonzeros))
+        zero = scipy.sparse.csr_matrix((self.n, self.n)) if body.nodal else np.zeros((self.n, self.n))
         Ks = body.K_sigma
         self._K_alpha = Ks.get("alpha_z", zero)
         self._K_omega2 = Ks.get("omega_z2", zero)
-        self._K_accel = np.array([Ks.get("a_" + c, zero) for c in "xyz"])  # coefficient (a_O − g)_c
+        self._K_accel = [Ks.get("a_" + c, zero) for c in "xyz"]  # coefficient (a_O − g)_c
         self._gravity_stiffens = any("a_" + c in Ks for c in "xyz")
 
     def frame(self, t: float) -> FrameMotion:
@@ -121,7 +123,7 @@ class SwingingLink:
         damping = (2.0 * rate) * self._G
         stiff = self.body.K + accel * (self._G + self._K_alpha) + (rate * rate) * (self._H + self._K_omega2)
         if self._gravity_stiffens:
-            stiff = stiff - np.tensordot(g_body, self._K_accel, axes=1)
+            stiff = stiff - sum(g * K for g, K in zip(g_body.tolist(), self._K_accel))
         load = accel * self._load_Z + (rate * rate) * self._load_ZZ - self._Ct @ g_body
         if self.eigenstrain_load is not None:
             load = load - self.eigenstrain_force(t)
@@ -139,7 +141,7 @@ class SwingingLink:
         rhs = self._Ct @ self.gravity_body(self.motion.angle(t))
         if self.eigenstrain_load is not None:
             rhs = rhs + self.eigenstrain_force(t)
-        return np.asarray(np.linalg.solve(self.body.K, rhs), dtype=np.float64)  # typed float64 (a no-op)
+        return solve_linear(self.body.K, rhs)
 
     def quasi_static_deflection(self, t: float) -> FloatArray:
         """η in equilibrium with every load at t (gravity, centrifugal, Euler) for η̇ = η̈ = 0.
@@ -147,7 +149,7 @@ class SwingingLink:
         The modal equations are linear in η for a prescribed joint: R(η) = S η + R(0)."""
         zero = np.zeros(self.n)
         R0, _, _, S = self.residual(t, zero, zero, zero)
-        return np.asarray(-np.linalg.solve(S, R0), dtype=np.float64)  # typed float64 (a no-op)
+        return -solve_linear(S, R0)
 
     def spinning_eigenvalues(self, spin: float) -> ComplexArray:
         """Eigenvalues s of the modal equations linearised about a steady spin θ̇ = Ω (no
@@ -156,7 +158,7 @@ class SwingingLink:
         Returned with Im s ≥ 0, sorted by |s|: a stable mode has s = i ω; a real s > 0 is
         a divergence (the spin exceeds what the link can carry)."""
         stiff = self.body.K + spin * spin * (self._H + self._K_omega2)
-        return quadratic_eigenvalues(self.terms.M, 2.0 * spin * self._G, stiff)
+        return quadratic_eigenvalues(*(dense(A) for A in (self.terms.M, 2.0 * spin * self._G, stiff)))
 
     def initial_deflection(self, kind: str, t: float) -> FloatArray:
         """η(t0) for a scene's ``simulation.initial``: rest, static_gravity or quasi_static."""
@@ -200,7 +202,7 @@ class SwingingLink:
         return Diagnostics(
             joint_force=force,
             joint_torque=float(torque),
-            kinetic=float(0.5 * rate * rate * inertia + rate * (r @ v) + 0.5 * (v @ self.terms.M @ v)),
+            kinetic=float(0.5 * rate * rate * inertia + rate * (r @ v) + 0.5 * (v @ (self.terms.M @ v))),
             strain=self.strain_energy(t, q),
             gravity=float(-(g_body @ first)),
         )

@@ -46,6 +46,7 @@ from dataclasses import dataclass, field, replace
 from typing import NotRequired, Protocol, TypedDict, cast
 
 import numpy as np
+import scipy.sparse
 from numpy.typing import ArrayLike
 
 from flexcreep._typing import ComplexArray, FloatArray, IndexArray
@@ -54,7 +55,7 @@ from flexcreep.multibody.floating_frame import FrameMotion, JointLoads, ModalBod
 from flexcreep.multibody.integrators import Residual
 from flexcreep.multibody.loads import AppliedLoad, LoadState
 from flexcreep.multibody.motion import PrescribedAngle
-from flexcreep.multibody.reduced_body import ReducedBody
+from flexcreep.multibody.reduced_body import ReducedBody, finite
 from flexcreep.multibody.system import ProbeState, quadratic_eigenvalues
 
 _Z = np.array([0.0, 0.0, 1.0])
@@ -198,10 +199,48 @@ class TreeBody:
     # (3, n_parent) Ψ_P, the small rotation vector per mode; a 1-D (n_parent,) array is the
     # z row of a planar parent
     attach_rotation: FloatArray | None = None
-    damping: FloatArray | None = None  # (n, n) structural damping C_d of the modal rates (multibody.loads)
+    # (n, n) structural damping C_d of the modal rates (multibody.loads; a nodal body's Rayleigh one sparse)
+    damping: FloatArray | None = None
     loads: list[AppliedLoad] = field(default_factory=list)  # forces and moments at sites of the body
     eigenstrain: EigenstrainLoad | None = None  # Φᵀ f_T(t) of its thermal and creep strains
     internal: InternalForce | None = None  # a nonlinear internal force in place of K η (nodal plasticity)
+
+
+class Jacobian:
+    """One of a tree's N × N Jacobians, assembled from blocks (rows, columns: index arrays or
+    slices): dense, or for a tree with nodal bodies sparse, from the blocks' entries (the
+    nodal blocks keep the mesh's pattern; the rows and columns of free joints, slides and
+    modal coordinates are dense blocks among them), so its cost is that of its nonzeros."""
+
+    def __init__(self, n: int, sparse: bool) -> None:
+        self.n = n
+        self._dense = None if sparse else np.zeros((n, n))
+        self._blocks: list[tuple[IndexArray, IndexArray, FloatArray | scipy.sparse.spmatrix]] = []
+
+    def add(self, rows: IndexArray | slice, cols: IndexArray | slice, block) -> None:
+        """self[rows, cols] += block (dense or sparse)."""
+        if self._dense is not None and isinstance(rows, slice) and isinstance(cols, slice):
+            self._dense[rows, cols] += block
+            return
+        r, c = (np.arange(self.n)[x] if isinstance(x, slice) else x for x in (rows, cols))
+        if self._dense is not None:
+            self._dense[np.ix_(r, c)] += block
+        else:
+            self._blocks.append((r, c, block))
+
+    def matrix(self) -> FloatArray | scipy.sparse.spmatrix:
+        if self._dense is not None:
+            return self._dense
+        rows, cols, values = [], [], []
+        for r, c, block in self._blocks:
+            coo = scipy.sparse.coo_matrix(block)
+            rows.append(r[coo.row])
+            cols.append(c[coo.col])
+            values.append(coo.data)
+        if not rows:
+            return scipy.sparse.csr_matrix((self.n, self.n))
+        shape = (self.n, self.n)
+        return scipy.sparse.csr_matrix((np.concatenate(values), (np.concatenate(rows), np.concatenate(cols))), shape)
 
 
 class Kinematics(TypedDict):
@@ -251,8 +290,8 @@ class Tree:
         for j, b in enumerate(bodies):
             n = b.body.n_modes
             if b.damping is not None:
-                C = np.asarray(b.damping, dtype=float)
-                if C.shape != (n, n) or not np.all(np.isfinite(C)):
+                C = b.damping if scipy.sparse.issparse(b.damping) else np.asarray(b.damping, dtype=float)
+                if C.shape != (n, n) or not finite(C):
                     raise ValueError(f"bodies[{j}].damping: need a finite ({n}, {n}) matrix, got shape {C.shape}")
                 self.damping[j] = C
             for load in b.loads:
@@ -287,6 +326,7 @@ class Tree:
         self._zeros3 = (np.zeros(3),) * 3
         self._axis_squares = [(skew(b.joint.axis), np.outer(b.joint.axis, b.joint.axis) - _I3) for b in bodies]
         self._stiffening = any(terms.stiffens for terms in self.terms)
+        self._sparse = any(b.body.nodal for b in bodies)  # Jacobians sparse (Jacobian)
 
     # -- kinematics -----------------------------------------------------------------------
     def kinematics(self, t: float, q: FloatArray, u: FloatArray) -> list[Kinematics]:
@@ -386,9 +426,7 @@ class Tree:
     def residual(self, t: float, q: FloatArray, u: FloatArray, udot: FloatArray) -> Residual:
         kin = self.kinematics(t, q, u)
         R = np.zeros(self.n)
-        M = np.zeros((self.n, self.n))
-        Cu = np.zeros((self.n, self.n))
-        Kq = np.zeros((self.n, self.n))
+        M, Cu, Kq = (Jacobian(self.n, self._sparse) for _ in range(3))
         # The Coriolis block 2∫Φᵀω̃Φ dm of ∂R/∂u: exact where every joint is prescribed (one
         # Newton iteration for a single link). With free coordinates the iteration matrix lacks
         # their larger couplings anyway, and the block alone was measured to cost iterations
@@ -411,19 +449,23 @@ class Tree:
             if b_loads := self.bodies[j].loads:
                 loads, Q = self._minus_applied(b_loads, t, k["A"], eta, loads, Q)
             # T maps u̇ to (a_O, α) (body frame; rows T6) and η̈_j (the identity on idx): the
-            # products with T in blocks cost O(n (6 + n_j)), not O(n² (6 + n_j)) (nodal bodies)
+            # products with T in blocks, over the columns T6 has (``moving``: the free joints and
+            # the ancestors' coordinates that move the frame), cost O(|moving| (6 + n_j)), not
+            # O(n² (6 + n_j)) (nodal bodies)
             T6 = np.concatenate([At @ k["Jv"], At @ k["Jw"]])
             R += T6.T @ np.concatenate([loads.force, loads.moment])
             R[idx] += Q
-            Mb = self.body_mass(j, moments)
-            M += T6.T @ Mb[:6, :6] @ T6
-            coupling = T6.T @ Mb[:6, 6:]
-            M[:, idx] += coupling
-            M[idx, :] += coupling.T
-            M[idx, idx] += Mb[6:, 6:]
+            moving = np.flatnonzero(np.any(T6 != 0.0, axis=0))
+            T6m = T6[:, moving]
+            rows = self.body_inertia_rows(j, moments)
+            M.add(moving, moving, T6m.T @ rows[:, :6] @ T6m)
+            coupling = T6m.T @ rows[:, 6:]
+            M.add(moving, idx, coupling)
+            M.add(idx, moving, coupling.T)
+            M.add(idx, idx, terms.M)
             if gyroscopic:
-                Cu[idx, idx] += gyro
-            Kq[idx, idx] += stiff
+                Cu.add(idx, idx, gyro)
+            Kq.add(idx, idx, stiff)
             frames.append((frame, g_body))
             own_loads.append(loads)
         if self._stiffening:
@@ -431,17 +473,17 @@ class Tree:
         for j, i in self.joint_index.items():
             joint = self.bodies[j].joint
             R[i] -= joint.torque(t, q[i], u[i])
-            Kq[i, i] += joint.stiffness
+            Kq.add(slice(i, i + 1), slice(i, i + 1), np.array([[joint.stiffness]]))
         for j, i in self.slide_index.items():
             slide = self.bodies[j].joint.slide
             assert isinstance(slide, FreeSlide)  # the slides with an index
             R[i] -= slide.force(t, q[i], u[i])
-            Kq[i, i] += slide.stiffness
+            Kq.add(slice(i, i + 1), slice(i, i + 1), np.array([[slide.stiffness]]))
         for j, C in self.damping.items():
             idx = self._modal_slice[j]
             R[idx] += C @ u[idx]
-            Cu[idx, idx] += C
-        return R, M, Cu, Kq
+            Cu.add(idx, idx, C)
+        return R, M.matrix(), Cu.matrix(), Kq.matrix()
 
     @staticmethod
     def _minus_applied(
@@ -467,7 +509,7 @@ class Tree:
         frames: list[tuple[FrameMotion, FloatArray]],
         own_loads: list[JointLoads],
         R: FloatArray,
-        Kq: FloatArray,
+        Kq: Jacobian,
     ) -> None:
         """K_G η on the modal equations of the bodies reduced with unit states (Eqs. 49–51),
         each from its frame motion and the reaction of its children on its tip face (see
@@ -479,7 +521,7 @@ class Tree:
                 idx = self._modal_slice[j]
                 K_G = terms.geometric_stiffness(*frames[j], tip_force[j], tip_moment[j])
                 R[idx] += K_G @ q[idx]
-                Kq[idx, idx] += K_G
+                Kq.add(idx, idx, K_G)
 
     def subtree_loads(
         self, t: float, q: FloatArray, u: FloatArray, kin: list[Kinematics], own_loads: list[JointLoads]
@@ -558,26 +600,22 @@ class Tree:
             k["A"], At @ k["omega"], At @ (k["Jw"] @ udot + k["beta"]), At @ (k["Jv"] @ udot + k["bias"])
         )
 
-    def body_mass(self, j: int, moments: Moments) -> FloatArray:
-        """Inertia block of body j on (a_O, α, η̈) (body frame): the coefficients of F, M, Q
-        from its deformed moments (∫w dm, ∫w_a Φ_bk dm, ∫w⊗w dm):
-        [[m I, −(∫w)~, C], [(∫w)~, ∫(|w|² I − w⊗w) dm, ∫w × Φ dm], [Cᵀ, (∫w × Φ dm)ᵀ, M_ηη]]."""
-        terms, b = self.terms[j], self.bodies[j].body
+    def body_inertia_rows(self, j: int, moments: Moments) -> FloatArray:
+        """The (F, M) rows of body j's inertia block on (a_O, α, η̈) (body frame), from its
+        deformed moments (∫w dm, ∫w_a Φ_bk dm, ∫w⊗w dm): [[m I, −(∫w)~, C], [(∫w)~,
+        ∫(|w|² I − w⊗w) dm, ∫w × Φ dm]]; the block is symmetric, its Q rows are these
+        transposed and M_ηη = ∫ΦᵀΦ dm (the body terms' M, sparse for a nodal body)."""
+        b = self.bodies[j].body
         first, Wd, Jw = moments
-        n = b.n_modes
         S = skew(first)
-        coupling = self._cross_modes(Wd)
-        Mb = np.zeros((6 + n, 6 + n))
-        Mb[:3, :3] = b.mass * _I3
-        Mb[:3, 3:6] = -S  # ∫ α × w dm
-        Mb[:3, 6:] = b.C
-        Mb[3:6, :3] = S  # ∫ w dm × a_O
-        Mb[3:6, 3:6] = (Jw[0, 0] + Jw[1, 1] + Jw[2, 2]) * _I3 - Jw  # ∫ w × (α × w) dm
-        Mb[3:6, 6:] = coupling
-        Mb[6:, :3] = b.C.T
-        Mb[6:, 3:6] = coupling.T
-        Mb[6:, 6:] = terms.M
-        return Mb
+        rows = np.zeros((6, 6 + b.n_modes))
+        rows[:3, :3] = b.mass * _I3
+        rows[:3, 3:6] = -S  # ∫ α × w dm
+        rows[:3, 6:] = b.C
+        rows[3:6, :3] = S  # ∫ w dm × a_O
+        rows[3:6, 3:6] = (Jw[0, 0] + Jw[1, 1] + Jw[2, 2]) * _I3 - Jw  # ∫ w × (α × w) dm
+        rows[3:6, 6:] = self._cross_modes(Wd)
+        return rows
 
     @staticmethod
     def _cross_modes(Wd: FloatArray) -> FloatArray:

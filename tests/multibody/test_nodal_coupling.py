@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import numpy as np
+import scipy.sparse
 
 from flexcreep.multibody.floating_frame import FrameMotion
 from flexcreep.multibody.motion import PrescribedAngle
 from flexcreep.multibody.reduced_body import NodalCoupling, ReducedBody
+from flexcreep.multibody.reduced_body import dense as as_dense
 from flexcreep.multibody.tree import Joint, Tree, TreeBody
 
 
@@ -38,20 +40,21 @@ def test_nodal_coupling_is_the_kronecker_product_of_its_definition():
     entry by entry, and ∫ΦᵀΦ dm = I ⊗ m (exact: the same numbers)."""
     nodal, _ = nodal_pair()
     coupling = nodal.E
-    m, nodes, d = coupling.scalar_mass, coupling.scalar_mass.shape[0], coupling.dim
+    m, nodes, d = coupling.scalar_mass.toarray(), coupling.scalar_mass.shape[0], coupling.dim
     E = coupling.dense()
     for k in range(coupling.n):
         for l in range(coupling.n):
             expected = np.zeros((3, 3))
             expected[k // nodes, l // nodes] = m[k % nodes, l % nodes]
             np.testing.assert_array_equal(E[:, :, k, l], expected)
-    np.testing.assert_array_equal(nodal.M, np.kron(np.eye(d), m))
+    np.testing.assert_array_equal(nodal.M.toarray(), np.kron(np.eye(d), m))
 
 
 def test_nodal_body_terms_equal_the_dense_ones_in_a_tree():
-    """A tree with the nodal body (E as m alone) gives the residual and Jacobians of the same
-    tree with E as its dense array, and the same energies and joint reactions (reference: the
-    dense 4-index path; 1e-12 relative, round-off)."""
+    """A tree with the nodal body (E as m alone, its n × n terms and the tree's Jacobians
+    sparse) gives the residual and Jacobians of the same tree with E as its dense array, and
+    the same energies and joint reactions (reference: the dense 4-index path; 1e-12
+    relative, round-off)."""
     nodal, dense = nodal_pair()
     motion = PrescribedAngle.from_scene(angle="0.7*sin(2*t) + 0.3*t**2")
     rng = np.random.default_rng(7)
@@ -74,7 +77,8 @@ def test_nodal_body_terms_equal_the_dense_ones_in_a_tree():
     ]
     q, u, a = (rng.standard_normal(trees[0].n) * 0.1 for _ in range(3))
     for got, want in zip(trees[0].residual(0.3, q, u, a), trees[1].residual(0.3, q, u, a)):
-        np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12 * np.abs(want).max())
+        assert scipy.sparse.issparse(got) or got.ndim == 1  # the nodal tree's Jacobians are sparse
+        np.testing.assert_allclose(as_dense(got), want, rtol=1e-12, atol=1e-12 * np.abs(want).max())
     e_nodal, e_dense = trees[0].energies(0.3, q, u), trees[1].energies(0.3, q, u)
     for key, value in e_dense.items():
         assert abs(e_nodal[key] - value) <= 1e-12 * max(abs(value), 1.0)
