@@ -118,6 +118,7 @@ class RunPlan:
     rho_inf: float
     initial: str  # "rest", "static_gravity" or "quasi_static"
     newton_rtol: float = 1e-10
+    linear_solver: str = "superlu"  # a nodal scene's Newton solve: superlu, mumps, iterative (fem.dynamics_solver)
     kernel: str = "auto"  # the time step: "compiled" where a kernel exists (multibody.compiled), "python", or "auto"
     output_every: int = 10
     xdmf: bool = True

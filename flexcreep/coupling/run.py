@@ -538,7 +538,7 @@ def _run(
     t_start = time.perf_counter()
     bodies = prepare_bodies(plan, comm, timer, out, progress, checkpoints)
     system = multibody_system(plan, tree_bodies(plan, bodies, timer))
-    integrator, state = start(plan, system, newton_solver([b.reduced for b in bodies], comm))
+    integrator, state = start(plan, system, newton_solver(plan.linear_solver, [b.reduced for b in bodies], comm))
     probes = Probes(plan, bodies, system, out)
     warn = partial(print, "flexcreep: warning: implausible:", file=sys.stderr) if comm.rank == 0 else lambda _: None
     checks = plausibility.of_run(plan.plausibility, bodies, probes.series, warn)

@@ -2,16 +2,18 @@
 
 A system with nodal bodies (fem.nodal_body) has sparse Jacobians (multibody.tree.Jacobian,
 multibody.system.SwingingLink): the mesh-pattern blocks of its nodal bodies and the few
-dense rows and columns of its free joints, slides and modal bodies. :class:`KSPSolver` is
-the multibody layer's LinearSolver (multibody.integrators) for them: the matrix, replicated
-on every rank, is handed to PETSc by contiguous blocks of rows (each rank its own), solved
-under the options prefix ``flexcreep_dynamics_`` — by default a direct LU by MUMPS (its
-fill-reducing ordering takes the dense rows last: a Schur complement on the rigid
-coordinates), or with ``-flexcreep_dynamics_ksp_type gmres -flexcreep_dynamics_pc_type
-hypre`` (PETSC_OPTIONS) an iterative solve for large 3-D bodies — and the solution gathered
-on every rank. A dense matrix (a modal system, Newton's finite-difference fallback) is left
-to multibody.integrators.solve_linear. A solve that does not converge raises NewtonDivergence
-naming PETSc's KSPConvergedReason: the step is refused and the run keeps its last state.
+dense rows and columns of its free joints, slides and modal bodies. By default
+(``simulation.linear_solver = "superlu"``) every rank factorises its copy by SuperLU
+(multibody.integrators.solve_linear): measured the fastest on 1 and 2 ranks of the 2-core
+machine up to 1e4 dofs (benchmarks/README.md, nodal bodies). :class:`KSPSolver` is the
+distributed LinearSolver (multibody.integrators) for larger bodies: the matrix, replicated on
+every rank, is handed to PETSc by contiguous blocks of rows (each rank its own), solved under
+the options prefix ``flexcreep_dynamics_`` by MUMPS LU (``mumps``; its fill-reducing ordering
+takes the dense rows last: a Schur complement on the rigid coordinates) or GMRES with
+BoomerAMG (``iterative``, for large 3-D bodies), and the solution gathered on every rank. A
+dense matrix (a modal system, Newton's finite-difference fallback) is left to solve_linear. A
+solve that does not converge raises NewtonDivergence naming PETSc's KSPConvergedReason: the
+step is refused and the run keeps its last state.
 """
 
 from __future__ import annotations
@@ -28,26 +30,29 @@ PREFIX = "flexcreep_dynamics_"
 
 
 class KSPSolver:
-    """A⁻¹ b of sparse Newton matrices on PETSc KSP over ``comm`` (module docstring)."""
+    """A⁻¹ b of sparse Newton matrices on PETSc KSP over ``comm`` (module docstring):
+    ``kind`` "mumps" (LU) or "iterative" (GMRES, BoomerAMG or GAMG)."""
 
-    def __init__(self, comm: MPI.Comm, prefix: str = PREFIX):
+    def __init__(self, comm: MPI.Comm, kind: str = "mumps", prefix: str = PREFIX):
         self.comm = comm
         self.ksp = PETSc.KSP().create(comm)
         self.ksp.setOptionsPrefix(prefix)
-        self.ksp.setType("preonly")
         pc = self.ksp.getPC()
-        pc.setType("lu")
-        if PETSc.Sys.hasExternalPackage("mumps"):
+        if kind == "mumps":
+            if not PETSc.Sys.hasExternalPackage("mumps"):
+                raise ValueError(
+                    "simulation.linear_solver = 'mumps': this PETSc has no MUMPS; use 'superlu' or 'iterative'"
+                )
+            self.ksp.setType("preonly")
+            pc.setType("lu")
             pc.setFactorSolverType("mumps")
-        elif comm.size > 1:
-            raise ValueError(
-                f"the nodal bodies' time step on {comm.size} ranks needs PETSc with MUMPS for its direct solve, "
-                f"which this PETSc lacks: set -{prefix}ksp_type gmres -{prefix}pc_type hypre (PETSC_OPTIONS)"
-            )
-        self.ksp.setFromOptions()
-        if self.ksp.getType() != "preonly":  # an iterative solve: to the accuracy Newton needs
-            self.ksp.setTolerances(rtol=1e-12, atol=0.0, max_it=2000)
-            self.ksp.setFromOptions()  # the user's tolerances win
+        else:
+            # GMRES: the iteration matrix M + γh C + βh² K is not symmetric (Coriolis, a tangent)
+            self.ksp.setType("gmres")
+            self.ksp.setPCSide(PETSc.PC.Side.RIGHT)  # the true residual's norm
+            pc.setType("hypre" if PETSc.Sys.hasExternalPackage("hypre") else "gamg")
+            self.ksp.setTolerances(rtol=1e-12, atol=0.0, max_it=2000)  # to the accuracy Newton needs
+        self.ksp.setFromOptions()  # the user's options under the prefix win
         self._layout: tuple[int, int, int] | None = None  # (n, first owned row, end)
         self.solves = 0
 
@@ -93,7 +98,16 @@ class KSPSolver:
         return solution
 
 
-def newton_solver(reduced_bodies, comm: MPI.Comm) -> KSPSolver | None:
-    """The KSPSolver of a system with nodal bodies (multibody.reduced_body.ReducedBody.nodal),
-    None (the dense default) without."""
-    return KSPSolver(comm) if any(body.nodal for body in reduced_bodies) else None
+#: simulation.linear_solver
+LINEAR_SOLVERS = ("superlu", "mumps", "iterative")
+
+
+def newton_solver(kind: str, reduced_bodies, comm: MPI.Comm) -> KSPSolver | None:
+    """The KSPSolver of ``kind`` (simulation.linear_solver) for a system with nodal bodies
+    (multibody.reduced_body.ReducedBody.nodal); None (solve_linear: SuperLU or dense LU) for
+    "superlu" or without nodal bodies."""
+    if kind not in LINEAR_SOLVERS:
+        raise ValueError(f"simulation.linear_solver = {kind!r} is not allowed: need one of {', '.join(LINEAR_SOLVERS)}")
+    if kind == "superlu" or not any(body.nodal for body in reduced_bodies):
+        return None
+    return KSPSolver(comm, kind)

@@ -55,6 +55,7 @@ def build(scene: dict, fast_path: bool = True) -> RunPlan:
         rho_inf=sim["rho_inf"],
         initial=sim["initial"],
         newton_rtol=sim["newton_rtol"],
+        linear_solver=sim["linear_solver"],
         kernel=sim["kernel"],
         output_every=out["every"],
         xdmf=out["xdmf"],

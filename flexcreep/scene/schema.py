@@ -1451,6 +1451,21 @@ FIELDS: tuple[Field, ...] = (
         bad=("fortran",),
     ),
     Field(
+        "simulation.linear_solver",
+        "str",
+        "How the Newton corrections of a scene with nodal bodies are solved (their Jacobians are "
+        "sparse: the mesh's pattern and the dense rows of the rigid coordinates; modal scenes "
+        "take dense LU): `superlu` (sparse LU of the matrix every rank holds, the fastest "
+        "measured on 1 and 2 ranks up to 1e4 dofs: benchmarks/README.md, nodal bodies), `mumps` "
+        "(PETSc KSP, MUMPS LU over the ranks, each its block of rows) or `iterative` (PETSc "
+        "GMRES with BoomerAMG over the ranks, for large 3-D bodies). PETSc options go under the "
+        "prefix `flexcreep_dynamics_` (PETSC_OPTIONS); a failed solve stops the step naming "
+        "PETSc's reason, keeping the last state.",
+        "superlu",
+        choices=("superlu", "mumps", "iterative"),
+        bad=("cholesky",),
+    ),
+    Field(
         "output.every",
         "int",
         "Write XDMF every this many steps (probes are recorded every step).",

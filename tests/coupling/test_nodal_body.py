@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from bodies import dense_path
 from cli_runs import serial_and_two_ranks
 from mpi4py import MPI
 from probe_compare import probe_deviation
@@ -124,6 +125,35 @@ def test_body_physics_of_a_nodal_body_is_that_of_the_modal_one(name, tmp_path):
         assert deviation[column] <= 1e-5, column
 
 
+SPARSE_CASES = {
+    "paper_arm": (None, ["simulation.t_end=0.05"]),  # the link's fast path (SwingingLink)
+    "damped_loaded": ("paper_arm", BODY_PHYSICS["paper_arm"]),  # the tree, Rayleigh damping, a load
+    "spin_up": ("spin_up", ["simulation.t_end=0.05", "simulation.dt=1e-3"]),  # geometric stiffening K_σ
+}
+
+
+@pytest.mark.parametrize("name", sorted(SPARSE_CASES))
+def test_sparse_nodal_path_is_the_dense_one(name, tmp_path, monkeypatch):
+    """The nodal body's sparse time step (its m, K, K_σ, the contractions of E, the tree's and
+    the link's Jacobians and their sparse LU) gives the probes of the dense n × n path: the
+    same body as a modal ReducedBody with the identity basis and E as its 4-index array
+    (tests/bodies.dense_twin, its Newton matrices solved by the same SuperLU), on the paper
+    arm's link (SwingingLink), on the tree with Rayleigh damping and a tip load, and in the
+    spin-up with geometric stiffening (10 × 1 P2 cells, 120 dofs). Reference: the dense
+    path. Tolerance: every probe column to 1e-10 of its peak (round-off; measured 0 to 1e-13)."""
+    scene, extra = SPARSE_CASES[name]
+    path = None if scene is None else DEMOS / f"{scene}.toml"
+    overrides = [*SMALL_ARM, *extra, "bodies.0.coordinates='nodal'"]
+    sparse = run(build(schema.load(path, overrides)), tmp_path / "sparse", MPI.COMM_SELF, progress=False)
+    dense_path(monkeypatch)
+    dense = run(build(schema.load(path, overrides)), tmp_path / "dense", MPI.COMM_SELF, progress=False)
+    assert sparse["status"] == dense["status"] == "ok" and sparse["system"] == dense["system"]
+    header, a = read_csv(tmp_path / "sparse" / "probes.csv")
+    deviation = probe_deviation(header, a, read_csv(tmp_path / "dense" / "probes.csv")[1])
+    print(name, sparse["system"], f"largest deviation {max(deviation.values()):.1e}")
+    assert max(deviation.values()) <= 1e-10
+
+
 def test_free_nodal_link_in_a_tree_conserves_energy(tmp_path):
     """A nodal link (120 dofs) on a free hinge carrying a modal child on a free hinge at its
     tip (the child moves with the nodal tip's deflection and slope), released under gravity,
@@ -143,13 +173,18 @@ def test_free_nodal_link_in_a_tree_conserves_energy(tmp_path):
 
 
 @pytest.mark.skipif(shutil.which("mpirun") is None, reason="mpirun not installed")
-def test_nodal_arm_on_two_ranks_is_the_serial_one(tmp_path):
+@pytest.mark.parametrize("solver", ["superlu", "mumps", "iterative"])
+def test_nodal_arm_on_two_ranks_is_the_serial_one(tmp_path, solver):
     """The nodal paper arm (small mesh, 0.01 s, XDMF on) on 2 ranks: each rank holds the
-    dense arrays gathered by global node index (fem.nodal_body), the coordinates are numbered
-    differently, everything recorded is the same. Reference: the serial run. Tolerance: every
-    probe column to 1e-8 of its peak (as tests/test_mpi.py; measured 7e-12), the same files."""
+    sparse operators gathered by global node index (fem.nodal_body), the coordinates are
+    numbered differently, the Newton corrections are solved by ``solver``
+    (simulation.linear_solver: SuperLU on every rank's copy, or a PETSc KSP over both ranks,
+    MUMPS LU or GMRES with BoomerAMG), everything recorded is the same. Reference: the serial
+    run with the same solver. Tolerance: every probe column to 1e-8 of its peak (as
+    tests/test_mpi.py; measured 7e-12), the same files."""
     args = ["--set", "bodies.0.coordinates='nodal'", "--set", "simulation.t_end=0.01"]
     args += ["--set", "bodies.0.mesh.divisions=[10, 1]", "--set", "output.plots=false", "--quiet"]
+    args += ["--set", f"simulation.linear_solver='{solver}'", "--set", "output.checkpoint_wall=0"]
     serial_and_two_ranks(tmp_path, args)
     header, serial = read_csv(tmp_path / "serial" / "probes.csv")
     _, parallel = read_csv(tmp_path / "mpi" / "probes.csv")

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from bodies import dense_path
 from cli_runs import serial_and_two_ranks
 from mpi4py import MPI
 from probe_compare import probe_deviation
@@ -52,6 +53,22 @@ def test_braked_arm_closes_its_energy_balance(tmp_path, stress_state):
     assert zone["plastic_x_range_m"][0] < 0.2  # the hinge is at the root
     assert zone["plastic_work_j"] == pytest.approx(plastic[-1], rel=1e-12)
     assert summary["plausibility"]["fired"] == []
+
+
+def test_braked_arm_on_sparse_operators_is_the_dense_one(tmp_path, monkeypatch):
+    """The short braked arm's plastic nodal body (the tree's path: its tangent ∫Bᵀ D_alg B dV
+    at every Newton iteration) on its sparse operators and on its dense twin (the identity
+    basis as a modal ReducedBody, E the 4-index array, the tangent and the tree's Jacobians
+    dense: tests/bodies.dense_twin). Reference: the dense path. Tolerance: every probe column
+    to 1e-10 of its peak (round-off of Newtons to rtol 1e-10), the same plastic work."""
+    header, sparse, summary = braked(tmp_path, "sparse")
+    dense_path(monkeypatch)
+    _, dense, dense_summary = braked(tmp_path, "dense")
+    assert summary["system"] == dense_summary["system"] == "Tree"
+    deviation = probe_deviation(header, sparse, dense)
+    print(f"braked arm, sparse against dense: largest deviation {max(deviation.values()):.1e}")
+    assert sparse[-1, header.index("link_plastic_work")] > 0  # it yields
+    assert max(deviation.values()) <= 1e-10
 
 
 def test_a_plastic_body_that_never_yields_is_the_elastic_nodal_body(tmp_path):
