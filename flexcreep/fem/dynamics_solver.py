@@ -60,9 +60,8 @@ class KSPSolver:
         """This rank's contiguous block of the n rows (PETSc's default split)."""
         if self._layout is None or self._layout[0] != n:
             size, rank = self.comm.size, self.comm.rank
-            local = n // size + (1 if rank < n % size else 0)
-            end = self.comm.scan(local)
-            self._layout = (n, end - local, end)
+            ends = np.cumsum([n // size + (1 if r < n % size else 0) for r in range(size)])
+            self._layout = (n, int(ends[rank - 1]) if rank else 0, int(ends[rank]))
         return self._layout[1], self._layout[2]
 
     def __call__(self, A: Matrix, b: np.ndarray) -> np.ndarray:

@@ -94,7 +94,8 @@ class ModalBodyTerms:
     def contract(self, Omega: FloatArray) -> FloatArray:
         """Σ_ab Ω_ab E[a,b]  (n × n)."""
         if self._nodal is not None:
-            return self._nodal.contract(Omega)
+            sparse: FloatArray = self._nodal.contract(Omega)  # a nodal body's: sparse
+            return sparse
         contracted: FloatArray = (Omega.reshape(9) @ self._E9).reshape(self.n, self.n)
         return contracted
 
@@ -143,10 +144,11 @@ class ModalBodyTerms:
             zero if tip_moment is None else tip_moment,
         )
         if self._nodal is not None:
-            return sum(
+            summed: FloatArray = sum(  # sparse
                 (ci * K for ci, K in zip(c[self._K_sigma_index].tolist(), self._K_sigma_list)),
                 scipy.sparse.csr_matrix((self.n, self.n)),
             )
+            return summed
         K_G: FloatArray = (c[self._K_sigma_index] @ self._K_sigma).reshape(self.n, self.n)
         return K_G
 

@@ -123,4 +123,5 @@ def rayleigh_damping(body: ReducedBody, alpha: float, beta: float) -> FloatArray
         raise ValueError(
             f"body {body.name!r}: Rayleigh coefficients [{alpha}, {beta}] are not allowed: need finite α ≥ 0 and β ≥ 0"
         )
-    return alpha * body.M + beta * body.K
+    C: FloatArray = alpha * body.M + beta * body.K  # sparse for a nodal body
+    return C

@@ -40,13 +40,15 @@ Sparse: TypeAlias = scipy.sparse.spmatrix
 
 def finite(value: FloatArray | Sparse) -> bool:
     """Whether every (stored) entry of a dense or sparse array is finite."""
-    data = value.data if scipy.sparse.issparse(value) else value
+    data = value if isinstance(value, np.ndarray) else np.asarray(value.data)
     return bool(np.all(np.isfinite(data)))
 
 
 def dense(value: FloatArray | Sparse) -> FloatArray:
     """A dense or sparse array as a dense one (for the rare dense algebra: eigenvalues)."""
-    return np.asarray(value.toarray() if scipy.sparse.issparse(value) else value, dtype=np.float64)
+    if isinstance(value, np.ndarray):
+        return value
+    return np.asarray(value.toarray(), dtype=np.float64)
 
 
 @dataclass(frozen=True)
@@ -63,7 +65,7 @@ class NodalCoupling:
 
     @property
     def n(self) -> int:
-        return self.dim * self.scalar_mass.shape[0]
+        return self.dim * int(self.scalar_mass.shape[0])
 
     def contract(self, Omega: FloatArray) -> Sparse:
         """Σ_ab Ω_ab E[a,b] (n × n, sparse): Ω[:d, :d] ⊗ m."""

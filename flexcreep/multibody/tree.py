@@ -52,7 +52,7 @@ from numpy.typing import ArrayLike
 from flexcreep._typing import ComplexArray, FloatArray, IndexArray
 from flexcreep.multibody.body import EigenstrainLoad, InternalForce, Moments
 from flexcreep.multibody.floating_frame import FrameMotion, JointLoads, ModalBodyTerms, skew
-from flexcreep.multibody.integrators import Residual
+from flexcreep.multibody.integrators import Matrix, Residual
 from flexcreep.multibody.loads import AppliedLoad, LoadState
 from flexcreep.multibody.motion import PrescribedAngle
 from flexcreep.multibody.reduced_body import ReducedBody, finite
@@ -215,9 +215,11 @@ class Jacobian:
     def __init__(self, n: int, sparse: bool) -> None:
         self.n = n
         self._dense = None if sparse else np.zeros((n, n))
-        self._blocks: list[tuple[IndexArray, IndexArray, FloatArray | scipy.sparse.spmatrix]] = []
+        self._blocks: list[tuple[IndexArray, IndexArray, Matrix]] = []
 
-    def add(self, rows: IndexArray | slice, cols: IndexArray | slice, block) -> None:
+    def add(
+        self, rows: IndexArray | slice, cols: IndexArray | slice, block: FloatArray | scipy.sparse.spmatrix
+    ) -> None:
         """self[rows, cols] += block (dense or sparse)."""
         if self._dense is not None and isinstance(rows, slice) and isinstance(cols, slice):
             self._dense[rows, cols] += block
@@ -228,7 +230,7 @@ class Jacobian:
         else:
             self._blocks.append((r, c, block))
 
-    def matrix(self) -> FloatArray | scipy.sparse.spmatrix:
+    def matrix(self) -> Matrix:
         if self._dense is not None:
             return self._dense
         rows, cols, values = [], [], []
