@@ -21,6 +21,7 @@ from flexcreep.coupling.run import Timer, prepare_bodies, run
 from flexcreep.fem import _compat
 from flexcreep.io.output import OutputFolder
 from flexcreep.io.probes import read_csv
+from flexcreep.multibody.integrators import solve_linear
 from flexcreep.scene import schema
 from flexcreep.scene.builder import build
 
@@ -45,7 +46,7 @@ def static(force, t: float, n: int) -> np.ndarray:
     eta = np.zeros(n)
     for _ in range(30):
         f, K = force(eta, t)
-        eta = eta - np.linalg.solve(K, f)
+        eta = eta - solve_linear(K, f)
         if np.abs(f).max() <= 1e-9 * np.abs(force(np.zeros(n), t)[0]).max():
             return eta
     raise AssertionError("static Newton did not converge")
@@ -90,7 +91,7 @@ def test_a_through_thickness_gradient_bends_the_cantilever_stress_free(tmp_path)
     tip = body.reduced.probes["tip"][1] @ eta
     print(f"tip deflection {tip:.6e} m, beam −κL²/2 = {-kappa * L**2 / 2:.6e} m ({tip / (-kappa * L**2 / 2) - 1:+.2e})")
     assert tip == pytest.approx(-kappa * L**2 / 2, rel=1e-2)
-    linear = np.linalg.solve(body.reduced.K, body.eigen.load(0.0))
+    linear = solve_linear(body.reduced.K, body.eigen.load(0.0))
     assert np.abs(eta - linear).max() <= 1e-8 * np.abs(linear).max()
 
 

@@ -21,6 +21,7 @@ from scipy.optimize import brentq
 from flexcreep.coupling.run import Timer, prepare_bodies, run
 from flexcreep.io.output import OutputFolder
 from flexcreep.io.probes import read_csv
+from flexcreep.multibody.integrators import solve_linear
 from flexcreep.scene import schema
 from flexcreep.scene.builder import build
 from flexcreep.scene.schema import SceneError
@@ -66,7 +67,7 @@ def solve(force, external: np.ndarray, n: int, rtol: float = 1e-11) -> tuple[np.
         if residuals[-1] <= rtol:
             force.material.revert()
             return eta, residuals
-        eta = eta - np.linalg.solve(K, f - external)
+        eta = eta - solve_linear(K, f - external)
     raise AssertionError(f"Newton did not converge: {residuals}")
 
 
@@ -130,7 +131,7 @@ def test_a_nodal_bar_under_a_tip_traction_strains_as_the_inverse_of_the_law(tmp_
 
     iterations, eta = 0, np.zeros(n)  # the control: the linear tangent K
     while np.linalg.norm(force(eta, 0.0)[0] - external) > 1e-9 * np.linalg.norm(external) and iterations < 21:
-        eta, iterations = eta - np.linalg.solve(body.reduced.K, force(eta, 0.0)[0] - external), iterations + 1
+        eta, iterations = eta - solve_linear(body.reduced.K, force(eta, 0.0)[0] - external), iterations + 1
     force.material.revert()
     assert iterations > 20
 

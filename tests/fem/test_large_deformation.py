@@ -21,6 +21,8 @@ from scipy.optimize import brentq
 from flexcreep.fem.large_deformation import GreenLagrangeForce, equilibrium_path
 from flexcreep.fem.nodal import LimitLoadReached
 from flexcreep.multibody.floating_frame import FrameMotion, ModalBodyTerms
+from flexcreep.multibody.integrators import solve_linear
+from flexcreep.multibody.reduced_body import dense
 from flexcreep.multibody.system import quadratic_eigenvalues
 
 E, RHO = STEEL["E"], STEEL["density"]
@@ -108,7 +110,7 @@ def test_small_loads_give_the_linear_body():
     for k in (1e-3, 2e-3):
         F = k * EI / L**2 * load
         eta, _ = equilibrium_path(force, F, [1.0], 1e-3)
-        linear = np.linalg.solve(reduced.K, F)
+        linear = solve_linear(reduced.K, F)
         differences.append(np.linalg.norm(eta - linear))
         assert differences[-1] / np.linalg.norm(linear) < 1e-3
     print(f"|η − η_lin| ratio at twice the load: {differences[1] / differences[0]:.4f}")
@@ -130,7 +132,7 @@ def steady_spin(terms: ModalBodyTerms, frame: FrameMotion) -> np.ndarray:
         R, _, _, K = terms.elastic_equation(frame, zero, eta, 0 * eta, 0 * eta)
         if np.linalg.norm(R) <= 1e-9 * scale:
             return eta
-        eta = eta - np.linalg.solve(K, R)
+        eta = eta - solve_linear(K, R)
     raise AssertionError(f"steady spin {frame.omega[2]} rad/s: Newton did not converge (|R| = {np.linalg.norm(R):.3e})")
 
 
@@ -141,7 +143,7 @@ def in_plane_mu(terms: ModalBodyTerms, spin: float, scale: float, stretched: boo
     frame = spin_frame(spin)
     eta = steady_spin(terms, frame) if stretched else np.zeros(terms.n)
     _, M, G, K = terms.elastic_equation(frame, np.zeros(3), eta, 0 * eta, 0 * eta)
-    s = quadratic_eigenvalues(M, G, K)
+    s = quadratic_eigenvalues(*(dense(A) for A in (M, G, K)))  # a nodal body's are sparse
     return np.sort(s.imag[s.imag > 1e-9 * np.abs(s)])[:2] * scale
 
 
@@ -177,7 +179,7 @@ def test_force_and_tangent_are_derivatives_of_the_energy(kind, divisions):
     and 3-D. Tolerance: 1e-6 of |f| and of |K_T δ| (the differences' truncation is ~1e-9)."""
     force, reduced, load, _, axis = cantilever(h=0.1, divisions=divisions, kind=kind)
     tip = reduced.probes["tip"][axis]
-    eta = np.linalg.solve(reduced.K, load)
+    eta = solve_linear(reduced.K, load)
     eta *= 0.3 * L / (tip @ eta)
     f, K = force(eta)
     rng = np.random.default_rng(1)

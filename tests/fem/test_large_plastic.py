@@ -18,6 +18,7 @@ from flexcreep.fem.large_deformation import GreenLagrangeForce
 from flexcreep.fem.nodal_body import NodalBridge, NodalInternalForce
 from flexcreep.materials.plastic_state import PlasticState
 from flexcreep.materials.plasticity import Hardening
+from flexcreep.multibody.integrators import solve_linear
 
 L, H_LINK, T_LINK = 1.0, 0.05, 0.01
 SIGMA_Y, HARDENING = 200e6, 10e9
@@ -52,7 +53,7 @@ def load_path(force, load, factors, rtol=1e-10):
             residual = f - factor * load
             if np.linalg.norm(residual) <= rtol * factor * np.linalg.norm(load):
                 break
-            correction = np.linalg.solve(K, residual)
+            correction = solve_linear(K, residual)
             eta = eta - correction
             if np.linalg.norm(correction) <= 1e-12 * np.linalg.norm(eta):
                 break  # the round-off floor of axial forces far above their resultant
