@@ -8,8 +8,8 @@ the stiffness matrix, E the scalar mass matrix m_ij = ∫N_i N_j dm (multibody.r
 .NodalCoupling), probe and site maps the assembled functionals. Its n × n operators (K, m,
 K_σ, the tangent of a point material) are sparse (scipy CSR, the mesh's pattern) and its
 vectors dense, replicated on every rank as the modal arrays are, so a time step costs
-O(nonzeros); the Newton corrections are solved by a distributed PETSc KSP
-(fem.dynamics_solver).
+O(nonzeros); the Newton corrections are solved by SuperLU on every rank or by a PETSc KSP
+over the ranks (``simulation.linear_solver``, fem.dynamics_solver).
 
 MPI: the free nodes are numbered by their global index (PETSc's ownership order), each rank
 contributes the rows it owns and an allreduce (vectors) or an allgather of the owned entries

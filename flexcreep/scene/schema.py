@@ -967,8 +967,9 @@ FIELDS: tuple[Field, ...] = (
         "The elastic coordinates of the body in its floating frame: `modal` — the `modes` "
         "(clamped-interface eigenmodes and corrections), a few coordinates; `nodal` — every free "
         "displacement dof of its mesh (the joint face clamped, as for the modes), with the full "
-        "mesh's inertia and stiffness in the same Kane terms: exact for the mesh, dense n × n "
-        "arrays per body (practical to a few thousand dofs; README). A nodal body still computes "
+        "mesh's inertia and stiffness in the same Kane terms: exact for the mesh, its n × n "
+        "operators sparse (a step costs the mesh's nonzeros: 0.75 s at 1e4 dofs; README, "
+        "`simulation.linear_solver`). A nodal body still computes "
         "`modes.count` eigenmodes, for their frequencies only; it takes no `modes.corrections` "
         "and no load or child at a point.",
         "modal",
