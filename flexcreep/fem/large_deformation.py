@@ -36,6 +36,7 @@ from petsc4py import PETSc
 
 from flexcreep.fem import _compat
 from flexcreep.fem.nodal import LoadStep, NewtonFailure, follow_load_path
+from flexcreep.multibody.integrators import solve_linear
 
 if TYPE_CHECKING:
     from flexcreep.fem.body import FlexibleBody
@@ -145,8 +146,8 @@ def _newton(force, external, eta, rtol, max_iterations):
         if residuals[-1] <= rtol:
             return eta, iteration, residuals
         try:
-            correction = np.linalg.solve(K, R)
-        except np.linalg.LinAlgError as err:  # a singular tangent: the step fails
+            correction = solve_linear(K, R)
+        except (np.linalg.LinAlgError, RuntimeError) as err:  # a singular tangent (LAPACK, SuperLU): the step fails
             raise NewtonFailure(str(err)) from err
         eta = eta - correction
         if np.linalg.norm(correction) <= 1e-12 * np.linalg.norm(eta):

@@ -967,8 +967,9 @@ FIELDS: tuple[Field, ...] = (
         "The elastic coordinates of the body in its floating frame: `modal` — the `modes` "
         "(clamped-interface eigenmodes and corrections), a few coordinates; `nodal` — every free "
         "displacement dof of its mesh (the joint face clamped, as for the modes), with the full "
-        "mesh's inertia and stiffness in the same Kane terms: exact for the mesh, dense n × n "
-        "arrays per body (practical to a few thousand dofs; README). A nodal body still computes "
+        "mesh's inertia and stiffness in the same Kane terms: exact for the mesh, its n × n "
+        "operators sparse (a step costs the mesh's nonzeros: 0.75 s at 1e4 dofs; README, "
+        "`simulation.linear_solver`). A nodal body still computes "
         "`modes.count` eigenmodes, for their frequencies only; it takes no `modes.corrections` "
         "and no load or child at a point.",
         "modal",
@@ -1449,6 +1450,21 @@ FIELDS: tuple[Field, ...] = (
         "auto",
         choices=("auto", "compiled", "python"),
         bad=("fortran",),
+    ),
+    Field(
+        "simulation.linear_solver",
+        "str",
+        "How the Newton corrections of a scene with nodal bodies are solved (their Jacobians are "
+        "sparse: the mesh's pattern and the dense rows of the rigid coordinates; modal scenes "
+        "take dense LU): `superlu` (sparse LU of the matrix every rank holds, the fastest "
+        "measured on 1 and 2 ranks up to 1e4 dofs: benchmarks/README.md, nodal bodies), `mumps` "
+        "(PETSc KSP, MUMPS LU over the ranks, each its block of rows) or `iterative` (PETSc "
+        "GMRES with BoomerAMG over the ranks, for large 3-D bodies). PETSc options go under the "
+        "prefix `flexcreep_dynamics_` (PETSC_OPTIONS); a failed solve stops the step naming "
+        "PETSc's reason, keeping the last state.",
+        "superlu",
+        choices=("superlu", "mumps", "iterative"),
+        bad=("cholesky",),
     ),
     Field(
         "output.every",
