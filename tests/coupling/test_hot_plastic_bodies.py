@@ -5,17 +5,15 @@ path's coupling.eigenstrains.Eigenstrains) and T(t) for σ_y(T) (material.plasti
 
 from __future__ import annotations
 
-import json
 import shutil
 from pathlib import Path
 
 import meshio
 import numpy as np
 import pytest
-from cli_runs import serial_and_two_ranks
 from dolfinx import fem
 from mpi4py import MPI
-from probe_compare import probe_deviation
+from probe_compare import plastic_run_on_two_ranks_is_serial
 
 from flexcreep.coupling.run import Timer, prepare_bodies, run
 from flexcreep.fem import _compat
@@ -273,20 +271,7 @@ def test_hot_plastic_arm_on_two_ranks_is_the_serial_one(tmp_path):
     its own points, the temperature and σ_y0(T) at each. Reference: the serial run.
     Tolerance: every probe column to 1e-8 of its peak (as the braked arm's), the same plastic
     zone and creep."""
-    args = [a for o in [*HOT_SHORT, "output.checkpoint_wall=0"] for a in ("--set", o)] + ["--quiet"]
-    serial_and_two_ranks(tmp_path, [str(HOT_ARM), *args])
-    header, serial = read_csv(tmp_path / "serial" / "probes.csv")
-    _, parallel = read_csv(tmp_path / "mpi" / "probes.csv")
-    deviation = probe_deviation(header, serial, parallel)
-    print(deviation)
-    assert max(deviation.values()) < 1e-8
-    zones = [
-        json.loads((tmp_path / n / "summary.json").read_text())["bodies"]["link"]["plasticity"]
-        for n in ("serial", "mpi")
-    ]
-    assert zones[0]["plastic_cells"] == zones[1]["plastic_cells"] > 0
-    assert zones[1]["p_max"] == pytest.approx(zones[0]["p_max"], rel=1e-8)
-    assert zones[1]["c_max"] == pytest.approx(zones[0]["c_max"], rel=1e-8)
+    plastic_run_on_two_ranks_is_serial(tmp_path, HOT_ARM, [*HOT_SHORT, "output.checkpoint_wall=0"], also=("c_max",))
 
 
 def test_a_plastic_body_heated_in_time_closes_its_energy_balance_with_the_thermal_work(tmp_path):

@@ -4,16 +4,14 @@ vectors (fem.plastic_corrections), against the nodal body on the short braked ar
 
 from __future__ import annotations
 
-import json
 import re
 import shutil
 from pathlib import Path
 
 import numpy as np
 import pytest
-from cli_runs import serial_and_two_ranks
 from mpi4py import MPI
-from probe_compare import probe_deviation
+from probe_compare import plastic_run_on_two_ranks_is_serial, probe_deviation
 
 from flexcreep.coupling.run import run
 from flexcreep.io.probes import read_csv
@@ -120,20 +118,8 @@ def test_modal_plastic_arm_on_two_ranks_is_the_serial_one(tmp_path):
     reduced over the ranks). Reference: the serial run. Tolerance: every probe column to 1e-8
     of its peak (as the nodal body's test), the same plastic zone."""
     sets = [*SHORT, *MODAL, "bodies.0.modes.plastic_corrections=8", "output.checkpoint_wall=0"]
-    args = [a for o in sets for a in ("--set", o)] + ["--quiet"]
-    serial_and_two_ranks(tmp_path, [str(DEMO), *args])
-    header, serial = read_csv(tmp_path / "serial" / "probes.csv")
-    _, parallel = read_csv(tmp_path / "mpi" / "probes.csv")
-    deviation = probe_deviation(header, serial, parallel)
-    print(deviation)
-    assert max(deviation.values()) < 1e-8
-    zones = [
-        json.loads((tmp_path / name / "summary.json").read_text())["bodies"]["link"]["plasticity"]
-        for name in ("serial", "mpi")
-    ]
-    assert zones[0]["plastic_cells"] == zones[1]["plastic_cells"] > 0
-    assert zones[0]["plastic_corrections"] == zones[1]["plastic_corrections"] == 8
-    assert zones[1]["p_max"] == pytest.approx(zones[0]["p_max"], rel=1e-8)
+    zones = plastic_run_on_two_ranks_is_serial(tmp_path, DEMO, sets, also=("plastic_corrections",))
+    assert zones[0]["plastic_corrections"] == 8
 
 
 def test_explain_says_which_coordinates_a_plastic_body_yields_on():

@@ -8,9 +8,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from cli_runs import serial_and_two_ranks
 from mpi4py import MPI
-from probe_compare import probe_deviation
+from probe_compare import plastic_run_on_two_ranks_is_serial, probe_deviation
 
 from flexcreep.coupling.run import run
 from flexcreep.io.probes import read_csv
@@ -86,20 +85,8 @@ def test_braked_arm_on_two_ranks_is_the_serial_one(tmp_path):
     Tolerance: every probe column to 1e-8 of its peak (as the nodal body's test; measured
     1.2e-10), the same files, the same plastic zone."""
     sets = [o for o in SHORT if not o.startswith("output.xdmf")] + ["output.checkpoint_wall=0"]  # same files
-    args = [a for o in sets for a in ("--set", o)] + ["--quiet"]
-    serial_and_two_ranks(tmp_path, [str(DEMO), *args])
-    header, serial = read_csv(tmp_path / "serial" / "probes.csv")
-    _, parallel = read_csv(tmp_path / "mpi" / "probes.csv")
-    deviation = probe_deviation(header, serial, parallel)
-    print(deviation)
-    assert max(deviation.values()) < 1e-8
+    plastic_run_on_two_ranks_is_serial(tmp_path, DEMO, sets)
     assert {p.name for p in (tmp_path / "serial").iterdir()} == {p.name for p in (tmp_path / "mpi").iterdir()}
-    zones = [
-        __import__("json").loads((tmp_path / name / "summary.json").read_text())["bodies"]["link"]["plasticity"]
-        for name in ("serial", "mpi")
-    ]
-    assert zones[0]["plastic_cells"] == zones[1]["plastic_cells"] > 0
-    assert zones[1]["p_max"] == pytest.approx(zones[0]["p_max"], rel=1e-8)
 
 
 SY_T = "bodies.0.material.plasticity.yield_stress=;bodies.0.material.plasticity.yield_stress_table="
