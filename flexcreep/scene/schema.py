@@ -434,7 +434,7 @@ FIELDS: tuple[Field, ...] = (
         B + "material.plasticity.kinematic_modulus",
         "float",
         "Linear kinematic (Prager) hardening modulus of the back stress; with `isotropic_modulus` or "
-        "`curve`: mixed hardening.",
+        "`curve`: mixed hardening. Not with `criterion = 'tresca'` (its return has isotropic hardening only).",
         0.0,
         check=non_negative,
         unit="Pa",
@@ -2660,6 +2660,12 @@ def plasticity(body: dict, where: str):
                 f"{where}.material.{k} = {material[k]!r} with {key}: not available in this version "
                 "(the yield criteria are isotropic)"
             )
+    if table["criterion"] == "tresca" and table["kinematic_modulus"]:
+        raise SceneError(
+            f"{key}.kinematic_modulus = {table['kinematic_modulus']!r} with {key}.criterion = 'tresca': not "
+            "available in this version (the Tresca return has isotropic hardening only); give "
+            "isotropic_modulus or curve, or criterion = 'von_mises'"
+        )
     sigma_y0_table = _yield_stress_table(body, table, key, where)
     from flexcreep.materials.plasticity import Hardening
 

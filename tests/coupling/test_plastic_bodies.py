@@ -107,6 +107,11 @@ HOT = "bodies.0.temperature.kind='uniform';bodies.0.temperature.value=400.0;bodi
             "bodies[0].material.plasticity.curve",
         ),
         ("bodies.0.material.plasticity.criterion='mohr'", "bodies[0].material.plasticity.criterion"),
+        (
+            "bodies.0.material.plasticity.criterion='tresca'",
+            "bodies[0].material.plasticity.kinematic_modulus = 2000000000.0 with bodies[0].material.plasticity"
+            ".criterion = 'tresca'",
+        ),
         ("bodies.0.material.plasticity.criterion='none'", "with bodies[0].material.plasticity.criterion = 'none'"),
         (
             SY_T + "[[300.0, 2.5e8], [600.0, 1e8]]",
@@ -148,9 +153,9 @@ def test_bad_plastic_material_fails_validation_naming_the_field(override, named)
     """Bad material data (σ_y ≤ 0, a negative hardening modulus — below −E included —, a
     decreasing or non-monotone curve, an unknown criterion, a σ_y(T) table with σ_y ≤ 0, with
     temperatures not increasing, without a temperature field, beside yield_stress, or short of
-    the temperatures reached) and what a plastic body cannot take (modal coordinates; creep
-    with kinematic hardening, Tresca, a creep phase or k ≠ 1) fail at validation, before any
-    mesh, naming the field and the value
+    the temperatures reached) and what a plastic body cannot take (Tresca with kinematic
+    hardening; creep with kinematic hardening, Tresca, a creep phase or k ≠ 1) fail at
+    validation, before any mesh, naming the field and the value
     (reference: scene.schema.plasticity, scene.schema._validate_nodal_creep)."""
     with pytest.raises(schema.SceneError) as err:
         schema.load(DEMO, override.split(";"))
