@@ -48,16 +48,22 @@ SIZES = {
 }
 
 
-class TimedMaterial:
-    """The constitutive protocol of ``state`` with the seconds and points of its updates."""
+#: the clocks of --clock: CPU seconds of this process (the default: on a shared machine wall
+#: seconds count the other users' time) or wall seconds
+CLOCKS = {"cpu": time.process_time, "wall": time.perf_counter}
 
-    def __init__(self, state):
-        self.state, self.seconds, self.points = state, 0.0, 0
+
+class TimedMaterial:
+    """The constitutive protocol of ``state`` with the seconds (by ``clock``) and points of its
+    updates."""
+
+    def __init__(self, state, clock):
+        self.state, self.clock, self.seconds, self.points = state, clock, 0.0, 0
 
     def update(self, strain, *args):
-        start = time.perf_counter()
+        start = self.clock()
         result = self.state.update(strain, *args)
-        self.seconds += time.perf_counter() - start
+        self.seconds += self.clock() - start
         self.points += len(strain)
         return result
 
@@ -68,8 +74,9 @@ class TimedMaterial:
         self.state.revert()
 
 
-def case(divisions, linear_solver: str) -> dict:
-    """One plastic step of the box on COMM_WORLD: the row of the table (on every rank)."""
+def case(divisions, linear_solver: str, clock_name: str = "cpu") -> dict:
+    """One plastic step of the box on COMM_WORLD, timed by CLOCKS[clock_name]: the row of the
+    table (on every rank)."""
     import numpy as np
     import ufl
     from dolfinx import fem
@@ -91,7 +98,8 @@ def case(divisions, linear_solver: str) -> dict:
     body = FlexibleBody(link_mesh(geometry, MeshSpec(divisions=divisions), comm), BodyModel(geometry, material), "box")
     bridge = QuadratureBridge(body)
     statics = NodalStatics(body, bridge, linear_solver=linear_solver)
-    state = TimedMaterial(PlasticState(material, Hardening(SIGMA_Y, isotropic=E / 100), bridge.n_points, "3d"))
+    statics.clock = clock = CLOCKS[clock_name]
+    state = TimedMaterial(PlasticState(material, Hardening(SIGMA_Y, isotropic=E / 100), bridge.n_points, "3d"), clock)
     traction = fem.Constant(body.mesh, np.array([0.0, -1.0 / body.tip_area, 0.0], dtype=PETSc.ScalarType))
     load = body.vector(ufl.inner(traction, ufl.TestFunction(body.V)) * body.ds_tip)  # a unit tip force
     setup = time.perf_counter() - start
@@ -99,9 +107,9 @@ def case(divisions, linear_solver: str) -> dict:
     statics.load_path(state, load, [0.8 * P_y], 0.1 * P_y)  # elastic (and the forms' first use)
     statics.timings = dict.fromkeys(statics.timings, 0.0)
     state.seconds, state.points = 0.0, 0
-    start = time.perf_counter()
+    start, wall = clock(), time.perf_counter()
     steps = statics.load_path(state, load, [1.3 * P_y], 1e-3 * P_y)
-    wall = time.perf_counter() - start
+    seconds, wall = clock() - start, time.perf_counter() - wall
     corrections = sum(s.iterations for s in steps)
     slowest = comm.allreduce(state.seconds, op=MPI.MAX)
     rate = comm.allreduce(state.points / state.seconds, op=MPI.MIN)
@@ -119,7 +127,9 @@ def case(divisions, linear_solver: str) -> dict:
         "residuals": steps[-1].residuals,
         "linear_iterations": statics._snes.getLinearSolveIterations(),
         "setup_seconds": comm.allreduce(setup, op=MPI.MAX),
-        "step_seconds": comm.allreduce(wall, op=MPI.MAX),
+        "clock": clock_name,
+        "step_seconds": comm.allreduce(seconds, op=MPI.MAX),
+        "step_wall_seconds": comm.allreduce(wall, op=MPI.MAX),
         "update_per_iteration": per["update"],
         "return_map_per_iteration": slowest / corrections,
         "assembly_per_iteration": per["assembly"],
@@ -128,18 +138,23 @@ def case(divisions, linear_solver: str) -> dict:
     }
 
 
-def worker(sizes, out: Path) -> None:
+def worker(sizes, clock_name: str, out: Path) -> None:
+    """The rows of ``sizes`` into ``out``, rewritten after each case (a long run that is cut
+    short keeps the rows it measured)."""
     from mpi4py import MPI
 
-    rows = [case(tuple(divisions), solver) for divisions, solvers in sizes for solver in solvers]
-    if MPI.COMM_WORLD.rank == 0:
-        out.write_text(json.dumps(rows))
+    rows = []
+    for divisions, solvers in sizes:
+        for solver in solvers:
+            rows.append(case(tuple(divisions), solver, clock_name))
+            if MPI.COMM_WORLD.rank == 0:
+                out.write_text(json.dumps(rows))
 
 
-def launch(ranks: int, quick: bool, scratch: Path) -> list[dict]:
+def launch(ranks: int, quick: bool, clock_name: str, scratch: Path) -> list[dict]:
     """Run the worker on ``ranks`` MPI ranks; its rows."""
     out = scratch / f"rows_{ranks}.json"
-    command = [sys.executable, __file__, "--worker", str(out), *(["--quick"] if quick else [])]
+    command = [sys.executable, __file__, "--worker", str(out), "--clock", clock_name, *(["--quick"] if quick else [])]
     if ranks > 1:
         if shutil.which("mpirun") is None:
             raise SystemExit(f"--ranks {ranks} needs mpirun, which is not on PATH")
@@ -158,17 +173,22 @@ def main(argv=None) -> int:
     p.add_argument("--out", default="bench-out", help="output folder (default: bench-out)")
     p.add_argument("--quick", action="store_true", help="smaller bodies (~2e3 and ~1e4 dofs)")
     p.add_argument("--ranks", default="1,2", help="MPI rank counts, comma-separated (default: 1,2)")
+    p.add_argument("--clock", choices=sorted(CLOCKS), default="cpu", help="cpu (process seconds, default) or wall")
     p.add_argument("--worker", type=Path, help=argparse.SUPPRESS)
     args = p.parse_args(argv)
     mode = "quick" if args.quick else "full"
     if args.worker:
-        worker(SIZES[mode], args.worker)
+        worker(SIZES[mode], args.clock, args.worker)
         return 0
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     info, t_start = banner("nodal solve", args.quick)
     with tempfile.TemporaryDirectory() as scratch:
-        rows = [row for ranks in map(int, args.ranks.split(",")) for row in launch(ranks, args.quick, Path(scratch))]
+        rows = [
+            row
+            for ranks in map(int, args.ranks.split(","))
+            for row in launch(ranks, args.quick, args.clock, Path(scratch))
+        ]
     lines = [
         [
             r["dofs"],
@@ -188,7 +208,7 @@ def main(argv=None) -> int:
         for r in rows
     ]
     text = table(
-        "Plastic step of a 3-D P2 box (von Mises, H = E/100): per Newton correction (ms; slowest rank)",
+        f"Plastic step of a 3-D P2 box (von Mises, H = E/100): per Newton correction ({args.clock} ms; slowest rank)",
         [
             "dofs",
             "points",
@@ -207,7 +227,14 @@ def main(argv=None) -> int:
         lines,
         "update: strains at the points + return mapping; solve: the rest of SNES's solve (KSP + vector work)",
     )
-    payload = {"mode": mode, "sizes": SIZES[mode], "target_rate": TARGET_RATE, "rows": rows, "tables": [text]}
+    payload = {
+        "mode": mode,
+        "clock": args.clock,
+        "sizes": SIZES[mode],
+        "target_rate": TARGET_RATE,
+        "rows": rows,
+        "tables": [text],
+    }
     return finish(out, "nodal_solve.json", [], payload, info, t_start)
 
 

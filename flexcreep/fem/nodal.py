@@ -140,8 +140,10 @@ class NodalStatics:
         self._scale = 1.0  # |f_ext| of the current solve
         self.residuals: list[float] = []
         self._snes.setMonitor(lambda snes, iteration, norm: self.residuals.append(norm / self._scale))
-        # wall seconds spent in the point updates, the assemblies and the linear solves
+        # seconds spent in the point updates, the assemblies and the linear solves, by ``clock``
+        # (wall; a benchmark on a shared machine sets time.process_time, this process's CPU)
         self.timings = {"update": 0.0, "assembly": 0.0, "solve": 0.0}
+        self.clock = time.perf_counter
 
     def strain(self) -> np.ndarray:
         """ε(u) at the bridge's points, (N, ncomp)."""
@@ -168,15 +170,15 @@ class NodalStatics:
             # an iterative correction need not be more accurate than 1 % of Newton's tolerance (below
             # that, near convergence, it would only stagnate at round-off)
             snes.getKSP().setTolerances(rtol=1e-8, atol=1e-2 * rtol * self._scale, max_it=1000)
-        clock = self.timings
-        spent = clock["update"] + clock["assembly"]
-        start = time.perf_counter()
+        timings = self.timings
+        spent = timings["update"] + timings["assembly"]
+        start = self.clock()
         u.copy(self._x)
         self._failure = None
         snes.solve(None, self._x)
         self._x.copy(u)
         self.u.x.scatter_forward()
-        clock["solve"] += time.perf_counter() - start - (clock["update"] + clock["assembly"] - spent)
+        timings["solve"] += self.clock() - start - (timings["update"] + timings["assembly"] - spent)
         if self._failure is not None:
             raise self._failure
         reason = snes.getConvergedReason()
@@ -198,7 +200,7 @@ class NodalStatics:
         failed update (on every rank at once) is kept in ``_failure`` for solve() to raise
         once SNES has stopped: an exception raised through SNES would leave its vectors
         locked (PETSc 3.22)."""
-        start = time.perf_counter()
+        start = self.clock()
         u = _compat.petsc_vec(self.u)
         x.copy(u)
         self.u.x.scatter_forward()
@@ -208,7 +210,7 @@ class NodalStatics:
             self._failure = self._failure or error
             return False
         finally:
-            self.timings["update"] += time.perf_counter() - start
+            self.timings["update"] += self.clock() - start
         self._write(self._sigma, stress)
         self._write(self._tangent, tangent)
         u.copy(self._updated_at)
@@ -218,21 +220,21 @@ class NodalStatics:
         if not self._update_points(x):
             F.set(np.nan)  # SNES stops: DIVERGED_FNORM_NAN, or a failed line search
             return
-        start = time.perf_counter()
+        start = self.clock()
         with F.localForm() as local:
             local.set(0.0)
         fem.petsc.assemble_vector(F, self._internal)
         F.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
         F.axpy(-1.0, self._external)
         fem.petsc.set_bc(F, self.bcs, x, -1.0)
-        self.timings["assembly"] += time.perf_counter() - start
+        self.timings["assembly"] += self.clock() - start
 
     def _assemble_tangent(self, snes, x: PETSc.Vec, J: PETSc.Mat, P: PETSc.Mat) -> None:
         if not x.equal(self._updated_at):  # the tangent of the last residual's points unless x moved since
             self._update_points(x)
-        start = time.perf_counter()
+        start = self.clock()
         _compat.reassemble_matrix(J, self._jacobian, self.bcs)
-        self.timings["assembly"] += time.perf_counter() - start
+        self.timings["assembly"] += self.clock() - start
 
     def load_path(
         self,
