@@ -18,11 +18,14 @@ A benchmark, not a test: it measures, prints aligned tables and writes
    mapping), the assembly (∫Bᵀσ and ∫Bᵀ D_alg B) and the linear solve (MUMPS LU), each
    divided by the number of Newton corrections.
 3. Modal against nodal plastic body on the short braked arm (demos/braked_arm.toml, braked to
-   rest in 0.02 s from 0.025 s, 500 steps), each a `flexcreep run` subprocess: wall seconds
-   and µs per step of the nodal body and of the modal body (2 modes) with 0, 8, 16, 32
-   plastic-strain correction vectors, and the modal body's relative errors in the permanent
-   set, the peak tip deflection and the plastic work against the nodal body's, on the demo's
-   6 × 1 mesh and on 12 × 2 (--quick: the demo's mesh, 0 and 16 corrections).
+   rest in 0.02 s from 0.025 s, 500 steps), von Mises (the demo's, Prager hardening),
+   Tresca (the same modulus as isotropic hardening) and von Mises with that isotropic
+   hardening (Tresca's control), each a `flexcreep run` subprocess: wall
+   and CPU seconds and µs per step of the nodal body and of the modal body (2 modes) with 0,
+   8, 16, 32 plastic-strain correction vectors, and the modal body's signed relative errors
+   in the permanent set, the peak tip deflection and the plastic work against the nodal
+   body's, on the demo's 6 × 1 mesh and on 12 × 2 (--quick: the demo's mesh, 0 and 16
+   corrections).
 """
 
 from __future__ import annotations
@@ -54,6 +57,7 @@ QUICK = {
     "meshes": ((32, 8), (64, 16)),
     "arms": ((6, 1),),
     "plastic_corrections": (0, 16),
+    "criteria": ("von_mises", "tresca", "von_mises isotropic"),
 }
 FULL = {
     "points": (10_000, 100_000),
@@ -61,11 +65,21 @@ FULL = {
     "meshes": ((64, 32), (160, 80)),
     "arms": ((6, 1), (12, 2)),
     "plastic_corrections": (0, 8, 16, 32),
+    "criteria": ("von_mises", "tresca", "von_mises isotropic"),
 }
 BRAKED_ARM = ROOT / "demos" / "braked_arm.toml"
 #: the braked arm, short (tests/coupling/test_modal_plasticity.py's)
 SHORT_BRAKE = ["parameters.Tu=0.02", "parameters.Th=0.025", "parameters.Tb=0.02", "simulation.t_end=0.05"]
 SHORT_BRAKE += ["simulation.dt=1e-4", "output.checkpoint_wall=0"]
+#: the braked arm's yield criterion: the demo's von Mises with Prager hardening, or Tresca with the
+#: same modulus as isotropic hardening (the Tresca return has no kinematic hardening), and von Mises
+#: with that isotropic hardening (which of Tresca's errors are its hardening's)
+ISOTROPIC = ["bodies.0.material.plasticity.kinematic_modulus=0.0", "bodies.0.material.plasticity.isotropic_modulus=2e9"]
+CRITERIA = {
+    "von_mises": [],
+    "tresca": ["bodies.0.material.plasticity.criterion='tresca'", *ISOTROPIC],
+    "von_mises isotropic": ISOTROPIC,
+}
 
 
 def point_rates(cfg) -> tuple[list[dict], str]:
@@ -174,24 +188,35 @@ def braked_arm(divisions, overrides: list[str]) -> dict:
 def modal_against_nodal(cfg) -> tuple[list[dict], str]:
     rows, out = [], []
     measures = ("permanent_set", "peak_tip", "plastic_work")
-    for divisions in cfg["arms"]:
-        nodal = braked_arm(divisions, [])
-        label = f"{divisions[0]} x {divisions[1]}"
-        rows.append({"divisions": list(divisions), "body": "nodal", **nodal})
-        out.append([label, "nodal", nodal["coordinates"], f"{nodal['wall_seconds']:.1f}"])
-        out[-1] += [f"{nodal['microseconds_per_step'] / 1e3:.1f}", "-", "-", "-"]
-        print(*out[-1], flush=True)  # a row as it is measured (the runs take minutes)
-        for k in cfg["plastic_corrections"]:
-            modal = braked_arm(divisions, ["bodies.0.coordinates='modal'", f"bodies.0.modes.plastic_corrections={k}"])
-            errors = {m: abs(modal[m] - nodal[m]) / abs(nodal[m]) for m in measures}
-            rows.append({"divisions": list(divisions), "body": f"modal, {k} corrections", **modal, "errors": errors})
-            out.append([label, f"modal + {k}", modal["coordinates"], f"{modal['wall_seconds']:.1f}"])
-            out[-1] += [f"{modal['microseconds_per_step'] / 1e3:.1f}", *(f"{errors[m]:.2%}" for m in measures)]
-            print(*out[-1], flush=True)
+    for criterion in cfg["criteria"]:
+        for divisions in cfg["arms"]:
+            nodal = braked_arm(divisions, CRITERIA[criterion])
+            label = f"{divisions[0]} x {divisions[1]}"
+            rows.append({"criterion": criterion, "divisions": list(divisions), "body": "nodal", **nodal})
+            out.append([criterion, label, "nodal", nodal["coordinates"], f"{nodal['wall_seconds']:.1f}"])
+            out[-1] += [f"{nodal['cpu_seconds']:.1f}", f"{nodal['microseconds_per_step'] / 1e3:.1f}", "-", "-", "-"]
+            print(*out[-1], flush=True)  # a row as it is measured (the runs take minutes)
+            for k in cfg["plastic_corrections"]:
+                modal = braked_arm(
+                    divisions,
+                    [*CRITERIA[criterion], "bodies.0.coordinates='modal'", f"bodies.0.modes.plastic_corrections={k}"],
+                )
+                errors = {m: (modal[m] - nodal[m]) / abs(nodal[m]) for m in measures}
+                body = f"modal, {k} corrections"
+                rows.append(
+                    {"criterion": criterion, "divisions": list(divisions), "body": body, **modal, "errors": errors}
+                )
+                out.append([criterion, label, f"modal + {k}", modal["coordinates"], f"{modal['wall_seconds']:.1f}"])
+                out[-1] += [f"{modal['cpu_seconds']:.1f}", f"{modal['microseconds_per_step'] / 1e3:.1f}"]
+                out[-1] += [f"{errors[m]:+.2%}" for m in measures]
+                print(*out[-1], flush=True)
+    headers = ["criterion", "mesh", "body", "coordinates", "wall s", "CPU s", "ms/step"]
+    headers += ["set error", "peak tip error", "plastic work error"]
     text = table(
-        "Short braked arm (von Mises, Prager): modal (2 modes + plastic corrections) against nodal, `flexcreep run`",
-        ["mesh", "body", "coordinates", "wall s", "ms/step", "set error", "peak tip error", "plastic work error"],
+        "Short braked arm: modal (2 modes + plastic corrections) against nodal, `flexcreep run`",
+        headers,
         out,
+        "errors signed, (modal − nodal)/|nodal|; CPU s: the run's process (start-up included)",
     )
     return rows, text
 

@@ -502,6 +502,19 @@ def body_terms(plan: RunPlan) -> dict[str, dict[str, str]]:
     return out
 
 
+#: per yield criterion, the modal plastic body's accuracy against the nodal body on the short
+#: braked arm (README, tests/coupling/test_modal_plasticity.py): with 16 plastic corrections,
+#: with the modes alone
+MODAL_PLASTIC_ACCURACY = {
+    "von_mises": ("within 1 % of the nodal body", "11 % off the nodal body's permanent set"),
+    "tresca": (
+        "plastic work within 0.2 % of the nodal body's, permanent set and peak deflection 6 % and 4 % over "
+        "(bending fibres yield at a corner of Tresca's surface, where the flow direction is not unique)",
+        "8 % off the nodal body's permanent set, 11 % off its plastic work",
+    ),
+}
+
+
 def plasticity_terms(b: BodyPlan) -> str:
     """Which coordinates a plastic body yields on and why, for ``explain``."""
     criterion = b.plasticity[0]
@@ -510,12 +523,13 @@ def plasticity_terms(b: BodyPlan) -> str:
             f"{criterion}, nodal coordinates: ∫Bᵀσ dV and ∫Bᵀ D_alg B dV assembled on every free dof in each "
             "step's Newton, exact for the mesh wherever the plastic zone localises (coordinates = 'nodal')"
         )
+    with_corrections, modes_alone = MODAL_PLASTIC_ACCURACY[criterion]
     corrections = (
         f"{b.plastic_corrections} plastic-strain correction vectors of the zone its lowest mode's stress "
-        "yields (modes.plastic_corrections; README: within 1 % of the nodal body on the braked arm with 16)"
+        f"yields (modes.plastic_corrections; README, on the braked arm with 16: {with_corrections})"
         if b.plastic_corrections
         else "no plastic-strain corrections (modes.plastic_corrections = 0): the modes alone miss a plastic "
-        "hinge (README: 11 % off the nodal body's permanent set on the braked arm)"
+        f"hinge (README, on the braked arm: {modes_alone})"
     )
     return (
         f"{criterion}, modal coordinates (coordinates = 'modal', for speed): Φᵀ∫Bᵀσ(BΦη) dV and Φᵀ K_ep Φ at "
