@@ -43,14 +43,36 @@ def measures(header: list[str], data: np.ndarray, summary: dict) -> dict[str, fl
     }
 
 
-@pytest.fixture(scope="module")
-def arms(tmp_path_factory) -> dict[str, tuple[list[str], np.ndarray, dict]]:
-    """The short braked arm as the nodal body and as modal bodies of 2 eigenmodes with 0 and
-    16 plastic-strain correction vectors."""
-    root = tmp_path_factory.mktemp("modal_plastic")
+#: the braked arm with Tresca: the demo's hardening modulus as isotropic hardening (the Tresca
+#: return has no kinematic hardening)
+TRESCA = ["bodies.0.material.plasticity.criterion='tresca'", "bodies.0.material.plasticity.kinematic_modulus=0.0"]
+TRESCA += ["bodies.0.material.plasticity.isotropic_modulus=2e9"]
+
+
+def arm_runs(root: Path, overrides=()) -> dict[str, tuple[list[str], np.ndarray, dict]]:
+    """The short braked arm (with ``overrides``) as the nodal body ("nodal") and as modal bodies
+    of 2 eigenmodes with 0 and 16 plastic-strain correction vectors ("modal0", "modal16")."""
     runs = {"nodal": []}
     runs.update({f"modal{k}": [*MODAL, f"bodies.0.modes.plastic_corrections={k}"] for k in (0, 16)})
-    return {name: braked(root / name, overrides) for name, overrides in runs.items()}
+    return {name: braked(root / name, [*overrides, *extra]) for name, extra in runs.items()}
+
+
+def modal_errors(runs) -> dict[str, dict[str, float]]:
+    """Per modal run of ``arm_runs``: the relative error of each measure against the nodal body."""
+    nodal = measures(*runs["nodal"])
+    errors = {}
+    for name in ("modal0", "modal16"):
+        modal = measures(*runs[name])
+        errors[name] = {k: abs(modal[k] - nodal[k]) / abs(nodal[k]) for k in nodal}
+    print(nodal, errors)
+    assert runs["modal16"][2]["bodies"]["link"]["plasticity"]["plastic_corrections"] == 16
+    return errors
+
+
+@pytest.fixture(scope="module")
+def arms(tmp_path_factory) -> dict[str, tuple[list[str], np.ndarray, dict]]:
+    """The short braked arm (von Mises, the demo's), nodal and modal (arm_runs)."""
+    return arm_runs(tmp_path_factory.mktemp("modal_plastic"))
 
 
 def test_modal_plastic_arm_approaches_the_nodal_one(arms):
@@ -59,18 +81,31 @@ def test_modal_plastic_arm_approaches_the_nodal_one(arms):
     corrections (18 coordinates): permanent set 1 %, plastic work 1 %, peak tip deflection
     1.5 % (measured 0.4 %, 0.6 %, 1.0 %; the README's table); and each error smaller than
     with the modes alone (measured 11 %, 13 %, 1.4 %): the corrections carry the hinge."""
-    nodal = measures(*arms["nodal"])
-    errors = {}
-    for name in ("modal0", "modal16"):
-        modal = measures(*arms[name])
-        errors[name] = {k: abs(modal[k] - nodal[k]) / abs(nodal[k]) for k in nodal}
-    print(nodal, errors)
-    assert arms["modal16"][2]["bodies"]["link"]["plasticity"]["plastic_corrections"] == 16
+    errors = modal_errors(arms)
     tolerance = {"permanent_set": 0.01, "plastic_work": 0.01, "peak_tip": 0.015}
     for key, tol in tolerance.items():
         assert errors["modal16"][key] <= tol, key
         assert errors["modal16"][key] < errors["modal0"][key], key
     assert errors["modal0"]["permanent_set"] > 0.05  # the modes alone miss the hinge (the test can fail)
+
+
+@pytest.mark.slow
+def test_tresca_modal_plastic_arm_approaches_the_nodal_one(tmp_path):
+    """The same comparison with Tresca, isotropic hardening of the demo's modulus (2 GPa).
+    Reference: the nodal body. Tolerance, with 16 corrections: plastic work 1 % (as von Mises;
+    measured 0.19 %), permanent set 7 % and peak tip deflection 6 % (measured 5.8 % and 4.4 %,
+    both over; the README's table), each error smaller than with the modes alone (measured
+    7.7 %, 9.8 %, 11 %). Why Tresca's set and peak are looser than von Mises' (0.4 %, 1.0 %):
+    von Mises with the same isotropic hardening gives 1.7 %, 1.4 %, 0.14 % (benchmarks/README.md,
+    "Modal against nodal plastic body"), and the rest is the criterion's: in plane stress a
+    bending fibre's stress (σ_xx, 0, 0) sits on a corner of Tresca's surface, where the flow
+    direction is any in a cone, so the corrections (the flow of one trial load) span the nodal
+    body's flow less well; 32 corrections (20 kept: the zone's span) leave 5.5 % and 4.1 %."""
+    errors = modal_errors(arm_runs(tmp_path, TRESCA))
+    tolerance = {"permanent_set": 0.07, "plastic_work": 0.01, "peak_tip": 0.06}
+    for key, tol in tolerance.items():
+        assert errors["modal16"][key] <= tol, key
+        assert errors["modal16"][key] < errors["modal0"][key], key
 
 
 def test_modal_plastic_arm_closes_its_energy_balance(arms):
@@ -124,7 +159,8 @@ def test_modal_plastic_arm_on_two_ranks_is_the_serial_one(tmp_path):
 
 def test_explain_says_which_coordinates_a_plastic_body_yields_on():
     """``explain``'s body terms name the coordinates of a plastic body and why (reference: the
-    scene's coordinates and modes.plastic_corrections)."""
+    scene's coordinates and modes.plastic_corrections) and, for a modal one, its accuracy
+    against the nodal body for its criterion (the README's and the tests' numbers)."""
     terms = {
         name: body_terms(build(schema.load(DEMO, overrides)))["link"]["plasticity (internal force at the points)"]
         for name, overrides in (
@@ -137,6 +173,12 @@ def test_explain_says_which_coordinates_a_plastic_body_yields_on():
     assert terms["modal"].startswith("von_mises, modal coordinates (coordinates = 'modal', for speed)")
     assert "on 2 eigenmodes and up to 12 plastic-strain correction vectors" in terms["modal"]
     assert "the modes alone miss a plastic hinge" in terms["bare"]
+    assert "with 16: within 1 % of the nodal body" in terms["modal"]
+    tresca = body_terms(build(schema.load(DEMO, [*TRESCA, *MODAL])))["link"][
+        "plasticity (internal force at the points)"
+    ]
+    assert tresca.startswith("tresca, modal coordinates (coordinates = 'modal', for speed)")
+    assert "16 plastic-strain correction vectors" in tresca and "corner of Tresca's surface" in tresca
 
 
 @pytest.mark.parametrize(
