@@ -1,7 +1,7 @@
 #!/usr/bin/env python
 """flexcreep nodal solve benchmark: a Newton iteration of a plastic 3-D body, on 1 and 2 ranks.
 
-    python benchmarks/nodal_solve.py [--out bench-out] [--quick] [--ranks 1,2]
+    python benchmarks/nodal_solve.py [--out bench-out] [--quick] [--ranks 1,2] [--clock cpu|wall]
 
 A benchmark, not a test: it measures, prints an aligned table and writes
 ``<out>/nodal_solve.json``. See benchmarks/README.md ("Nodal solve benchmark").
