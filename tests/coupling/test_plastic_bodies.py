@@ -9,9 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 from bodies import dense_path
-from cli_runs import serial_and_two_ranks
 from mpi4py import MPI
-from probe_compare import probe_deviation
+from probe_compare import plastic_run_on_two_ranks_is_serial, probe_deviation
 
 from flexcreep.coupling.run import run
 from flexcreep.io.probes import read_csv
@@ -103,20 +102,8 @@ def test_braked_arm_on_two_ranks_is_the_serial_one(tmp_path):
     Tolerance: every probe column to 1e-8 of its peak (as the nodal body's test; measured
     1.2e-10), the same files, the same plastic zone."""
     sets = [o for o in SHORT if not o.startswith("output.xdmf")] + ["output.checkpoint_wall=0"]  # same files
-    args = [a for o in sets for a in ("--set", o)] + ["--quiet"]
-    serial_and_two_ranks(tmp_path, [str(DEMO), *args])
-    header, serial = read_csv(tmp_path / "serial" / "probes.csv")
-    _, parallel = read_csv(tmp_path / "mpi" / "probes.csv")
-    deviation = probe_deviation(header, serial, parallel)
-    print(deviation)
-    assert max(deviation.values()) < 1e-8
+    plastic_run_on_two_ranks_is_serial(tmp_path, DEMO, sets)
     assert {p.name for p in (tmp_path / "serial").iterdir()} == {p.name for p in (tmp_path / "mpi").iterdir()}
-    zones = [
-        __import__("json").loads((tmp_path / name / "summary.json").read_text())["bodies"]["link"]["plasticity"]
-        for name in ("serial", "mpi")
-    ]
-    assert zones[0]["plastic_cells"] == zones[1]["plastic_cells"] > 0
-    assert zones[1]["p_max"] == pytest.approx(zones[0]["p_max"], rel=1e-8)
 
 
 SY_T = "bodies.0.material.plasticity.yield_stress=;bodies.0.material.plasticity.yield_stress_table="
@@ -137,6 +124,11 @@ HOT = "bodies.0.temperature.kind='uniform';bodies.0.temperature.value=400.0;bodi
             "bodies[0].material.plasticity.curve",
         ),
         ("bodies.0.material.plasticity.criterion='mohr'", "bodies[0].material.plasticity.criterion"),
+        (
+            "bodies.0.material.plasticity.criterion='tresca'",
+            "bodies[0].material.plasticity.kinematic_modulus = 2000000000.0 with bodies[0].material.plasticity"
+            ".criterion = 'tresca'",
+        ),
         ("bodies.0.material.plasticity.criterion='none'", "with bodies[0].material.plasticity.criterion = 'none'"),
         (
             SY_T + "[[300.0, 2.5e8], [600.0, 1e8]]",
@@ -178,9 +170,9 @@ def test_bad_plastic_material_fails_validation_naming_the_field(override, named)
     """Bad material data (σ_y ≤ 0, a negative hardening modulus — below −E included —, a
     decreasing or non-monotone curve, an unknown criterion, a σ_y(T) table with σ_y ≤ 0, with
     temperatures not increasing, without a temperature field, beside yield_stress, or short of
-    the temperatures reached) and what a plastic body cannot take (modal coordinates; creep
-    with kinematic hardening, Tresca, a creep phase or k ≠ 1) fail at validation, before any
-    mesh, naming the field and the value
+    the temperatures reached) and what a plastic body cannot take (Tresca with kinematic
+    hardening; creep with kinematic hardening, Tresca, a creep phase or k ≠ 1) fail at
+    validation, before any mesh, naming the field and the value
     (reference: scene.schema.plasticity, scene.schema._validate_nodal_creep)."""
     with pytest.raises(schema.SceneError) as err:
         schema.load(DEMO, override.split(";"))
