@@ -117,6 +117,12 @@ class _Ply:
         self.flow = H6[np.ix_(full_comps, stress_comps)]  # rows of the full creep strain
         self.C_zz = C6[2, stress_comps]
         self.alpha = np.linalg.solve(S.T, [*ply.alpha, 0.0, 0.0, 0.0])[full_comps]  # per kelvin, a strain: S⁻ᵀ
+        # C and H diagonalised together (C = L Lᵀ, L⁻¹ H L⁻ᵀ = Q Λ Qᵀ, W = L⁻ᵀ Q): Wᵀ C W = I and
+        # Wᵀ H W = Λ, so (C + t H)⁻¹ = W (I + t Λ)⁻¹ Wᵀ in closed form for every t
+        L_inv = np.linalg.inv(np.linalg.cholesky(self.C))
+        lam, Q = np.linalg.eigh(L_inv @ self.H @ L_inv.T)
+        self.modes = L_inv.T @ Q
+        self.modal_H = np.maximum(lam, 0.0)  # H is positive semidefinite: round-off below 0 is 0
 
 
 class MatrixCreepState:
@@ -386,8 +392,11 @@ class MatrixCreepState:
     def _return(
         self, ply: _Ply, e: FloatArray, p_n: FloatArray, t0: float, t1: float, T: FloatArray | None
     ) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """``(sigma, mu, tangent)`` of one ply at all points (module docstring)."""
+        """``(sigma, mu, tangent)`` of one ply at all points (module docstring), in the ply's
+        modal coordinates (:class:`_Ply`): with ``ê = Wᵀ e`` and ``d = 1 / (1 + (3/2) mu Λ)``,
+        ``sigma = W (d ê)``, ``sigmaᵀ H sigma = Σ Λ (d ê)²``, ``g = W ((3/2) d Λ d ê / sbar)``."""
         N, n, k = e.shape[0], e.shape[1], self.k
+        W, lam = ply.modes, ply.modal_H
         sigma = e @ ply.D.T
         mu = np.zeros(N)
         tangent = np.broadcast_to(ply.D, (N, n, n)).copy()
@@ -399,23 +408,23 @@ class MatrixCreepState:
         active = np.flatnonzero((phi_tr > 0.0) & (sbar_tr > _ROUND_OFF * np.abs(sigma).max(axis=1)))
         if active.size == 0:
             return sigma, mu, tangent
-        ea, qa = e[active], q_n[active]
+        e_modal, qa = e[active] @ W, q_n[active]
         m_a = np.zeros(active.size)  # mu of the active points
         lo, hi = np.zeros(active.size), np.full(active.size, np.inf)
         todo = np.arange(active.size)
         explicit = k * phi_tr[active] / sbar_tr[active]  # mu of the explicit (forward-Euler) step
         for iteration in range(1, self.max_iter + 1):
             mu_t = m_a[todo]
-            A_inv = np.linalg.inv(ply.C + 1.5 * mu_t[:, None, None] * ply.H)
-            s = np.einsum("pij,pj->pi", A_inv, ea[todo])
-            sb = self._sbar(ply, s)
+            d = 1.0 / (1.0 + 1.5 * mu_t[:, None] * lam)
+            s_modal = d * e_modal[todo]
+            sb = np.sqrt(1.5 * np.maximum(s_modal**2 @ lam, 0.0))
             x = mu_t * sb / k
             phi, phi_s, phi_q = self.law.increment(sb, qa[todo] + x, t0, t1, Tsel(active[todo]), p0=qa[todo])
             r = x - phi
-            m = 1.5 * (s @ ply.H) / sb[:, None]
-            g = np.einsum("pij,pj->pi", A_inv, m)
+            g_modal = 1.5 * d * lam * s_modal / sb[:, None]  # g = A⁻¹ m = W g_modal, m = (3/2) H sigma / sbar
+            m_g = 1.5 * np.einsum("pi,pi->p", g_modal, lam * s_modal) / sb  # mᵀ g
             a = (1.0 - phi_q) * mu_t / k - phi_s
-            dr = (1.0 - phi_q) * sb / k - a * sb * np.einsum("pi,pi->p", m, g)
+            dr = (1.0 - phi_q) * sb / k - a * sb * m_g
             lo[todo] = np.where(r < 0.0, mu_t, lo[todo])
             hi[todo] = np.where(r > 0.0, mu_t, hi[todo])
             step = r / dr
@@ -430,13 +439,13 @@ class MatrixCreepState:
                 raise FloatingPointError(
                     f"{self.name}: non-finite creep residual at point {active[todo[j]]} (mu = dp/sbar = {mu_t[j]!r})"
                 )
-            fin = todo[done]
             # the converged points keep their evaluation at mu_t: stress and tangent there
-            idx = active[fin]
+            idx = active[todo[done]]
             mu[idx] = mu_t[done]
-            sigma[idx] = s[done]
-            tangent[idx] = A_inv[done] + ((a * sb / dr)[done])[:, None, None] * np.einsum(
-                "pi,pj->pij", g[done], g[done]
+            sigma[idx] = s_modal[done] @ W.T
+            g = g_modal[done] @ W.T
+            tangent[idx] = (W * d[done][:, None, :]) @ W.T + ((a * sb / dr)[done])[:, None, None] * (
+                g[:, :, None] * g[:, None, :]
             )
             m_a[todo] = new
             todo = todo[~done]
