@@ -27,7 +27,9 @@ offers them. The best of several repeats, in CPU time of the process (time.proce
 per core, what a loaded machine distorts least) and in wall clock; the issue's target is
 1e6 updates per second per core (PASS/MISS on the CPU rate). Every case is run once before
 the timing (a warm call: caches of compiled expressions and layouts), and that first call's
-time is reported too.
+time is reported too. The numba kernels (materials/compiled.py, the Tresca return) are
+imported before any timing: the import's time (loading numba and the kernels from numba's
+cache, or compiling them where the cache is cold) is printed and written apart.
 """
 
 from __future__ import annotations
@@ -184,6 +186,15 @@ def measure(update: Update, n: int, repeats: int) -> dict:
 def main(argv=None) -> int:
     args, out = bench_args(__doc__.splitlines()[0], argv, "fewer repeats, 1e4 points only")
     info, t_start = banner("point-update", args.quick)
+    c0, w0 = time.process_time(), time.perf_counter()
+    import flexcreep.materials.compiled  # noqa: F401  (numba and the kernels, timed apart)
+
+    kernels = {"cpu_seconds": time.process_time() - c0, "wall_seconds": time.perf_counter() - w0}
+    print(
+        f"numba point kernels imported (loaded or compiled) in {kernels['cpu_seconds']:.2f} s CPU, "
+        f"{kernels['wall_seconds']:.2f} s wall: not in the timings below\n",
+        flush=True,
+    )
     repeats = 2 if args.quick else 5
     sizes = SIZES[:1] if args.quick else SIZES
     results, rows = [], []
@@ -223,7 +234,12 @@ def main(argv=None) -> int:
         rows,
     )
     return finish(
-        out, "points.json", [], {"results": results, "target_points_per_second": TARGET, "table": text}, info, t_start
+        out,
+        "points.json",
+        [],
+        {"results": results, "kernel_import": kernels, "target_points_per_second": TARGET, "table": text},
+        info,
+        t_start,
     )
 
 

@@ -11,8 +11,9 @@
 #   4. pip install -e ".[test(,EXTRAS)]"   (extras from $FLEXCREEP_EXTRAS; pyvista is a dependency),
 #      skipped when pyproject.toml, the extras and the pin are unchanged (stamp file).
 #   5. check that .venv/bin/python can import dolfinx and flexcreep.
-#   6. warm numba's cache of the compiled time step (multibody/compiled.py), so that no
-#      run compiles it (tens of seconds); skipped when that file and numba are unchanged.
+#   6. warm numba's cache of the compiled time step (multibody/compiled.py) and of the
+#      compiled point kernels (materials/compiled.py: the Tresca return), so that no run
+#      compiles them (tens of seconds); skipped when those files and numba are unchanged.
 #   7. warm dolfinx's form cache with the forms of the default scene and the demos
 #      (flexcreep warm), so that a first run is as fast as the second; skipped when
 #      the forms' sources, the demos and dolfinx are unchanged.
@@ -55,7 +56,7 @@ COMMON_PKGS=(
     python3-dolfinx-real python3-petsc4py-real python3-slepc4py-real
     python3-gmsh python3-mpi4py python3-scipy python3-matplotlib python3-sympy python3-pytest
     python3-meshio python3-h5py
-    python3-numba          # the compiled time step (flexcreep/multibody/compiled.py)
+    python3-numba          # the compiled time step and point kernels (flexcreep/{multibody,materials}/compiled.py)
     libegl1 libegl-mesa0   # headless OpenGL (EGL) for the vtk wheel under pyvista: the pictures
     openmpi-bin make ca-certificates git
 )
@@ -169,16 +170,16 @@ if [ "$changed" = 1 ] && ! err="$("$VPY" -c 'import dolfinx, flexcreep' 2>&1)"; 
     die "$VPY cannot import dolfinx and flexcreep (see the error above); try 'rm -rf .venv' and re-run scripts/setup.sh"
 fi
 # ---------------------------------------------------------------------------------------
-# 6. Warm numba's on-disk cache of the compiled step: importing the module compiles its
-#    kernels (explicit signatures) into flexcreep/multibody/__pycache__ (or NUMBA_CACHE_DIR).
+# 6. Warm numba's on-disk cache of the compiled step and point kernels: importing a module
+#    compiles its kernels (explicit signatures) into its __pycache__ (or NUMBA_CACHE_DIR).
 # ---------------------------------------------------------------------------------------
-KERNELS="$ROOT/flexcreep/multibody/compiled.py"
+KERNELS=("$ROOT/flexcreep/multibody/compiled.py" "$ROOT/flexcreep/materials/compiled.py")
 NUMBA_STAMP="$VENV/.flexcreep-numba.stamp"
-want_numba="$(stat -c '%Y %s' "$KERNELS") $(dpkg-query -W -f='${Version}' python3-numba) ${NUMBA_CACHE_DIR:-}"
+want_numba="$(stat -c '%Y %s' "${KERNELS[@]}") $(dpkg-query -W -f='${Version}' python3-numba) ${NUMBA_CACHE_DIR:-}"
 if [ "$want_numba" != "$(cat "$NUMBA_STAMP" 2>/dev/null || true)" ]; then
-    log "compiling the time-step kernels (numba, cached for every later run)"
-    "$VPY" -c 'import flexcreep.multibody.compiled' \
-        || die "numba could not compile flexcreep/multibody/compiled.py (see the error above)"
+    log "compiling the time-step and point kernels (numba, cached for every later run)"
+    "$VPY" -c 'import flexcreep.multibody.compiled, flexcreep.materials.compiled' \
+        || die "numba could not compile flexcreep/{multibody,materials}/compiled.py (see the error above)"
     printf '%s\n' "$want_numba" >"$NUMBA_STAMP"
 fi
 # ---------------------------------------------------------------------------------------

@@ -154,13 +154,20 @@ class Hardening:
             raise ValueError(f"{self.name}.sigma_y0_table needs a temperature field (T = None)")
         return np.broadcast_to(self.sigma_y0_table(np.asarray(T, dtype=float)), (size,)).astype(float)
 
+    def tabulated(self) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """The curve's plastic strains, stresses and the slope from each row on (0 beyond the
+        last row); three empty arrays without a curve."""
+        if self.curve is None:
+            return np.zeros(0), np.zeros(0), np.zeros(0)
+        eps, sig = np.asarray(self.curve).T
+        return np.ascontiguousarray(eps), np.ascontiguousarray(sig), np.append(np.diff(sig) / np.diff(eps), 0.0)
+
     def yield_stress(self, p: FloatArray, sigma_y0: FloatArray) -> tuple[FloatArray, FloatArray]:
         """σ_y(p) and its slope dσ_y/dp (isotropic modulus) at equivalent plastic strains p."""
         if self.curve is None:
             return sigma_y0 + self.isotropic * p, np.full_like(p, self.isotropic)
-        eps, sig = np.asarray(self.curve).T
+        eps, sig, slopes = self.tabulated()
         R = np.interp(p, eps, sig) - sig[0]
-        slopes = np.append(np.diff(sig) / np.diff(eps), 0.0)  # 0 beyond the last row
         H = slopes[np.clip(np.searchsorted(eps, p, side="right") - 1, 0, len(slopes) - 1)]
         return sigma_y0 + R, H
 
@@ -251,7 +258,7 @@ def von_mises_return(
     G_on = G[on]
     theta[on] = 1.0 - 3.0 * G_on * dp[on] / q_tr[on]  # q_tr > σ_y > 0 where yielding
     theta_bar[on] = 1.0 / (1.0 + (Hk + H[on]) / (3.0 * G_on)) - (1.0 - theta[on])
-    tangent = _isotropic_plus_rank_one(K, 2.0 * G * theta, -2.0 * G * theta_bar, unit, model)
+    tangent = tensors.isotropic_plus_rank_one(K, 2.0 * G * theta, -2.0 * G * theta_bar, unit, model)
     return ReturnResult(stress, p_n + dp, beta, deps_p, tangent, yielding)
 
 
@@ -260,22 +267,6 @@ def _unit(xi: FloatArray, norm: FloatArray) -> FloatArray:
     unit: FloatArray = xi / np.where(norm > 0.0, norm, 1.0)[:, None]
     unit[norm == 0.0] = 0.0
     return unit
-
-
-def _isotropic_plus_rank_one(
-    bulk: FloatArray, two_mu: FloatArray, c: FloatArray, unit: FloatArray, model: str
-) -> FloatArray:
-    """bulk 1⊗1 + two_mu P + c unit⊗unit per point (N, ncomp, ncomp), P the deviatoric projector:
-    the rank-one part is the one array of that size, the isotropic part is added where it is
-    nonzero, on the normal block (the first three components of both layouts) and the shear
-    diagonal."""
-    N, n = unit.shape
-    tangent = (c[:, None] * unit)[:, :, None] * unit[:, None, :]
-    P = tensors.deviatoric_projector(model)
-    tangent[:, :3, :3] += bulk[:, None, None] + two_mu[:, None, None] * P[:3, :3]
-    shear_diagonal = tangent.reshape(N, n * n)[:, 3 * (n + 1) :: n + 1]  # a view
-    shear_diagonal += two_mu[:, None] * P.diagonal()[3:]
-    return tangent
 
 
 def continuum_tangent(
@@ -378,18 +369,17 @@ def layout_update(
     G_ = np.broadcast_to(np.asarray(G, dtype=float), (N,))
     K_ = np.broadcast_to(np.asarray(K, dtype=float), (N,))
     full = "plane_strain" if model == "plane_stress" else model
-    D = _elastic_D(G_, K_, full)
     deps = np.atleast_2d(np.asarray(strain_increment, dtype=float))
-    stress_n = np.atleast_2d(np.asarray(stress_n, dtype=float))
+    sigma_n: FloatArray = np.atleast_2d(np.asarray(stress_n, dtype=float))
     if model != "plane_stress":
-        return ret(stress_n + np.einsum("nij,nj->ni", D, deps), model)
+        return ret(sigma_n + tensors.isotropic_stress(K_, G_, deps, full), model)
     inplane = tensors.INPLANE
     d4 = np.zeros((N, 4))
     d4[:, inplane] = deps
     lam = K_ - 2.0 * G_ / 3.0
     d4[:, 2] = -lam / (lam + 2.0 * G_) * (deps[:, 0] + deps[:, 1])  # the elastic Δε_zz
     for _ in range(_NEWTON_MAX):
-        r = ret(stress_n + np.einsum("nij,nj->ni", D, d4), "plane_strain")
+        r = ret(sigma_n + tensors.isotropic_stress(K_, G_, d4, full), "plane_strain")
         szz = r.stress[:, 2]
         if np.all(np.abs(szz) <= _NEWTON_RTOL * scale):
             break
@@ -429,7 +419,7 @@ def creep_plastic_return(
     norm = _relative_norm(s)
     q = math.sqrt(1.5) * norm
     # creep alone: the creep engine's scalar return (flexcreep.materials.radial_return)
-    strain_e = np.einsum("nij,nj->ni", np.linalg.inv(_elastic_D(G, K, model)), sigma_tr)
+    strain_e = tensors.isotropic_strain(K, G, sigma_tr, model)
     creep = radial_return(
         strain_e, c_n, t0, t1, G=G, K=K, law=law, model=model, T=T, tangent=False, name="creep–plasticity update"
     )
@@ -477,10 +467,8 @@ def creep_plastic_return(
     n_flow = math.sqrt(1.5) * unit
     stress = sigma_tr - (2.0 * G * total)[:, None] * n_flow
     shear = np.where(tensors.shear_mask(model), 2.0, 1.0)
-    tangent = (
-        _elastic_D(G, K, model)
-        - (6.0 * G**2 * ratio)[:, None, None] * tensors.deviatoric_projector(model)
-        + (6.0 * G**2 * (ratio - dx - dy))[:, None, None] * unit[:, :, None] * unit[:, None, :]
+    tangent = tensors.isotropic_plus_rank_one(
+        K, 2.0 * G - 6.0 * G**2 * ratio, 6.0 * G**2 * (ratio - dx - dy), unit, model
     )
     result = ReturnResult(stress, p_n + dp, np.zeros_like(sigma_tr), dp[:, None] * shear * n_flow, tangent, plastic)
     result.creep_increment = dc
@@ -488,9 +476,15 @@ def creep_plastic_return(
 
 
 # ------------------------------------------------------------------------------------ Tresca
-_FACE = np.array([[1.0], [0.0], [-1.0]])
-_EDGE_23 = np.array([[1.0, 1.0], [0.0, -1.0], [-1.0, 0.0]])  # σ2 = σ3: faces 1−3 and 1−2
-_EDGE_12 = np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, -1.0]])  # σ1 = σ2: faces 1−3 and 2−3
+# the active normals of the face (1, 0, −1), the σ2 = σ3 edge (faces 1−3 and 1−2) and the σ1 = σ2
+# edge (faces 1−3 and 2−3), 3 × 2 each (the face's second column unused)
+_NORMALS = np.array(
+    [
+        [[1.0, 0.0], [0.0, 0.0], [-1.0, 0.0]],
+        [[1.0, 1.0], [0.0, -1.0], [-1.0, 0.0]],
+        [[1.0, 0.0], [0.0, 1.0], [-1.0, -1.0]],
+    ]
+)
 
 
 def _principal(stress: FloatArray, model: str) -> tuple[FloatArray, FloatArray]:
@@ -521,31 +515,6 @@ def tresca_lode_form(stress: ArrayLike, model: str = "3d") -> FloatArray:
     return np.where(J2 > 0, 2.0 * np.sqrt(J2) * np.cos(np.arcsin(arg) / 3.0), 0.0)
 
 
-def _face_return(
-    trial: FloatArray, p_n: FloatArray, G: FloatArray, sy0: FloatArray, hardening: Hardening, normals: FloatArray
-) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """Newton on the m active faces of each point (normals (3, m)): multipliers x (N, m)."""
-    m = normals.shape[1]
-    NtN = normals.T @ normals
-    rhs0 = trial @ normals  # 𝐍ᵀσ_tr
-    x = np.zeros((len(trial), m))
-    for _ in range(_NEWTON_MAX):
-        s_y, H = hardening.yield_stress(p_n + x.sum(axis=1), sy0)
-        f = rhs0 - 2.0 * G[:, None] * (x @ NtN) - s_y[:, None]
-        if np.all(np.abs(f) <= _NEWTON_RTOL * np.maximum(s_y[:, None], np.abs(rhs0))):
-            break
-        A = 2.0 * G[:, None, None] * NtN + H[:, None, None]
-        x = x + np.linalg.solve(A, f[:, :, None])[:, :, 0]
-    else:
-        raise ArithmeticError(f"Tresca return mapping did not converge in {_NEWTON_MAX} iterations")
-    H = hardening.yield_stress(p_n + x.sum(axis=1), sy0)[1]
-    A = 2.0 * G[:, None, None] * NtN + H[:, None, None]
-    dsigma_dtrial = np.eye(3) - 2.0 * G[:, None, None] * (
-        normals @ np.linalg.solve(A, np.broadcast_to(normals.T, (len(trial), m, 3)))
-    )
-    return x, trial - 2.0 * G[:, None] * (x @ normals.T), dsigma_dtrial
-
-
 def tresca_return(
     stress_trial: ArrayLike,
     p_n: PerPoint,
@@ -563,62 +532,35 @@ def tresca_return(
             f"{hardening.name}.kinematic = {hardening.kinematic} is not allowed with the Tresca "
             "criterion: only isotropic hardening"
         )
+    from flexcreep.materials.compiled import tresca_points  # numba: imported where a Tresca return runs
+
     sigma_tr, (G, K, p_n) = _per_point(stress_trial, G, K, p_n)
-    N = len(sigma_tr)
+    sigma_tr = np.ascontiguousarray(sigma_tr)
+    N, nc = sigma_tr.shape
     sy0 = hardening.initial_yield(T, N)
-    trial, axes = _principal(sigma_tr, model)
-    sy = hardening.yield_stress(p_n, sy0)[0]
-    yielding = trial[:, 0] - trial[:, 2] - sy > _NEWTON_RTOL * sy
-    lam = K - 2.0 * G / 3.0
-    D_principal = lam[:, None, None] * np.ones((3, 3)) + 2.0 * G[:, None, None] * np.eye(3)
-    principal = trial.copy()
-    dsigma = np.broadcast_to(np.eye(3), (N, 3, 3)).copy()
-    dp = np.zeros(N)
-    todo = np.flatnonzero(yielding)
-    for normals in (_FACE, _EDGE_23, _EDGE_12):
-        if not todo.size:
-            break
-        x, values, d = _face_return(trial[todo], p_n[todo], G[todo], sy0[todo], hardening, normals)
-        if normals is _FACE:
-            ordered = (values[:, 0] >= values[:, 1]) & (values[:, 1] >= values[:, 2])
-            edge_23 = values[:, 2] > values[:, 1]  # σ3 overtook σ2: σ2_tr was near σ3_tr
-            keep = ordered
-        elif normals is _EDGE_23:
-            keep = edge_23
-        else:
-            keep = np.ones(len(todo), dtype=bool)
-        idx = todo[keep]
-        principal[idx], dsigma[idx], dp[idx] = values[keep], d[keep], x[keep].sum(axis=1)
-        if normals is _FACE:
-            todo, edge_23 = todo[~keep], edge_23[~keep]
-        elif normals is _EDGE_23:
-            todo = todo[~keep]
-    # back to the layout; the tangent of an isotropic tensor function of the trial strain
-    E = axes.transpose(0, 2, 1)[:, :, :, None] * axes.transpose(0, 2, 1)[:, :, None, :]  # E_a = e_a ⊗ e_a
-    stress = tensors.from_matrix((axes * principal[:, None, :]) @ axes.transpose(0, 2, 1), model)
-    vE = np.stack([tensors.from_matrix(E[:, a], model) for a in range(3)], axis=1)  # (N, 3, ncomp)
-    a = dsigma @ D_principal  # ∂σ_a/∂ε_b
-    tangent = vE.transpose(0, 2, 1) @ (a @ vE)
-    for i, j in ((0, 1), (0, 2), (1, 2)):
-        gap = trial[:, i] - trial[:, j]
-        close = np.abs(gap) <= 1e-12 * np.maximum(np.abs(trial).max(axis=1), 1.0)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            c = np.where(
-                close,
-                a[:, i, i] - a[:, i, j],
-                2.0 * G * (principal[:, i] - principal[:, j]) / np.where(close, 1.0, gap),
-            )
-        outer = axes[:, :, i, None] * axes[:, None, :, j]
-        Sij = 0.5 * (outer + outer.transpose(0, 2, 1))
-        v = tensors.from_matrix(Sij, model)
-        tangent += 2.0 * c[:, None, None] * v[:, :, None] * v[:, None, :]
-    relaxed = sigma_tr - stress  # D Δε_p, so Δε_p = dev/(2G) + tr/(9K) 1, shears engineering
-    deps_p = tensors.to_engineering(
-        tensors.deviator(relaxed, model) / (2.0 * G[:, None])
-        + (tensors.trace(relaxed, model) / (9.0 * K))[:, None] * tensors.identity(model),
-        model,
+    stress, p, deps_p = np.empty((N, nc)), np.empty(N), np.empty((N, nc))
+    tangent, yielding = np.empty((N, nc, nc)), np.empty(N, dtype=bool)
+    pairs = np.array(tensors.stress_layout(model).full_layout.pairs, dtype=np.int64)
+    contiguous = [np.array(v, dtype=np.float64) for v in (p_n, G, K, sy0)]  # writeable: numba types them so
+    failed = tresca_points(
+        sigma_tr,
+        *contiguous,
+        hardening.isotropic,
+        *hardening.tabulated(),
+        pairs,
+        _NORMALS,
+        stress,
+        p,
+        deps_p,
+        tangent,
+        yielding,
     )
-    return ReturnResult(stress, p_n + dp, np.zeros_like(sigma_tr), deps_p, tangent, yielding)
+    if failed >= 0:
+        raise ArithmeticError(
+            f"Tresca return mapping did not converge in {_NEWTON_MAX} iterations at point {failed} "
+            f"(trial stress {sigma_tr[failed].tolist()} Pa)"
+        )
+    return ReturnResult(stress, p, np.zeros_like(sigma_tr), deps_p, tangent, yielding)
 
 
 def _elastic_D(G: FloatArray, K: FloatArray, model: tensors.Model) -> FloatArray:

@@ -216,26 +216,20 @@ def _first_bad(mask: BoolArray) -> int:
 
 
 class _TangentParts(NamedTuple):
-    """Pieces of ``D_alg = D - a P + b n (x) n`` (``a``, ``b`` over points)."""
+    """Pieces of ``D_alg = D - a P + b n (x) n`` (``K``, ``G``, ``a``, ``b`` over points, ``D``
+    isotropic of ``K``, ``G``)."""
 
-    D: FloatArray
-    P: FloatArray
+    K: FloatArray
+    G: FloatArray
     a: FloatArray
     b: FloatArray
     n_t: FloatArray
+    layout: StressLayout
 
     def assemble(self, sel: slice | BoolArray = slice(None)) -> FloatArray:
-        n_t, a, b = self.n_t[sel], self.a[sel], self.b[sel]
-        C: FloatArray = np.multiply(n_t[:, :, None], n_t[:, None, :])
-        C *= b[:, None, None]
-        C -= a[:, None, None] * self.P
-        C += self.D[sel]
-        return C
-
-    def entry(self, i: int, j: int) -> FloatArray:
-        """One entry ``C_ij`` at every point, without assembling the matrices."""
-        C_ij: FloatArray = self.D[:, i, j] - self.a * self.P[i, j] + self.b * self.n_t[:, i] * self.n_t[:, j]
-        return C_ij
+        return tensors.isotropic_plus_rank_one(
+            self.K[sel], 2.0 * self.G[sel] - self.a[sel], self.b[sel], self.n_t[sel], self.layout
+        )
 
 
 class _Step(NamedTuple):
@@ -389,9 +383,7 @@ def _backward_euler(
         return (t0, t1) if scalar_times else (t0a[idx], t1a[idx])
 
     G, K = (np.broadcast_to(np.asarray(m, dtype=np.float64), (N,)) for m in (G, K))
-    lam = K - 2.0 * G / 3.0
-    D = _pointwise_D(lam, G, layout)
-    sig_tr = np.einsum("pij,pj->pi", D, ee)
+    sig_tr = tensors.isotropic_stress(K, G, ee, layout)
     s_tr = tensors.deviator(sig_tr, layout)
     n_eng, sbar_tr = tensors.flow_direction(sig_tr, layout)
     k = inelastic.k
@@ -497,7 +489,7 @@ def _backward_euler(
         x_q = np.where(on, -(r_p1 + r_q0) / r_x, 0.0)  # d x / d q_n
         a = np.where(on, 2.0 * G * factor, 0.0)  # 6 G^2 dp / sbar_tr
         b = np.where(on, 4.0 * G * G * (dp / np.where(on, sbar_tr, 1.0) - k * x_sbar), 0.0)
-    parts = _TangentParts(D, tensors.deviatoric_projector(layout), a, b, n_t)
+    parts = _TangentParts(K, G, a, b, n_t, layout)
 
     finite = np.isfinite(dp) & np.isfinite(a) & np.isfinite(b)
     bad = ~np.all(np.isfinite(stress), axis=1) | ~finite
@@ -653,8 +645,7 @@ def substepped_return(
     if substep_tol is None or not t1 > t0:
         return res._replace(tangent=C), single
     c3 = 3.0 * G * k
-    D = whole.parts.D
-    sbar0 = tensors.von_mises(np.einsum("pij,pj->pi", D, mech0 - creep_n), layout)
+    sbar0 = tensors.von_mises(tensors.isotropic_stress(K, G, mech0 - creep_n, layout), layout)
     replay = sizes is not None
     if sizes is not None:  # replay
         redo = np.flatnonzero(sizes[:, 1] > 0.0) if sizes.shape[1] > 1 else np.zeros(0, dtype=int)
@@ -678,7 +669,6 @@ def substepped_return(
     Tr = None if T is None else np.broadcast_to(np.asarray(T, dtype=np.float64), (N,))[redo]
     eye = np.eye(nc)
     Gr, Kr, c3r = G[redo], K[redo], c3[redo]
-    compliance = np.linalg.inv(D[redo])
     # Tangent chain: Ec = d eps_c / d mech1 and Qd = d q / d mech1 (q = p / k) along the march.
     Ec = np.zeros((M, nc, nc))
     Qd = np.zeros((M, nc))
@@ -724,7 +714,9 @@ def substepped_return(
             dsbar = two_G[:, None] * np.einsum("ni,nij->nj", n_t, de)  # d sbar_tr / d mech1
             dq_n = x_q[:, None] * Qd[acc]
             dsig = step.parts.assemble(ok) @ de - (two_G * k)[:, None, None] * n_t[:, :, None] * dq_n[:, None, :]
-            Ec[acc] = f1[ok][:, None, None] * eye - compliance[acc] @ dsig  # eps_c = mech - D^-1 sigma
+            # eps_c = mech - D^-1 sigma (D^-1 on the columns of d sigma)
+            compliant = tensors.isotropic_strain(Kr[acc, None], Gr[acc, None], dsig.transpose(0, 2, 1), layout)
+            Ec[acc] = f1[ok][:, None, None] * eye - compliant.transpose(0, 2, 1)
             Qd[acc] += step.x_sbar[ok][:, None] * dsbar + dq_n
             ec[acc] += r.creep_increment[ok]
             p[acc] += r.dp[ok]
@@ -856,16 +848,3 @@ def plane_stress_return(
     stress = stress4[:, [0, 1, 3]]
     C = tensors.condense(C4, tensors.INPLANE, np.array([2]))
     return ReturnResult(stress, C, dec, dp, sbar, iters, eps_zz=zfin + thermal_strain[:, 2]), grid
-
-
-def _pointwise_D(lam: FloatArray, G: FloatArray, model: StressLayout) -> FloatArray:
-    """Isotropic D at every point, (N, n, n), from per-point Lamé parameters (D is linear in
-    them); a read-only broadcast view when they are uniform."""
-    if lam.size and np.all(lam == lam[0]) and np.all(G == G[0]):
-        D = tensors.isotropic_D(lam[0], G[0], model)
-        uniform: FloatArray = np.broadcast_to(D, (lam.size, *D.shape))
-        return uniform
-    pointwise: FloatArray = lam[:, None, None] * tensors.isotropic_D(1.0, 0.0, model) + G[
-        :, None, None
-    ] * tensors.isotropic_D(0.0, 1.0, model)
-    return pointwise

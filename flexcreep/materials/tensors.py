@@ -377,6 +377,40 @@ def isotropic_D(lam: float, mu: float, model: Model) -> FloatArray:
     return D
 
 
+def isotropic_stress(K: ArrayLike, G: ArrayLike, strain: ArrayLike, model: Model) -> FloatArray:
+    """``D eps = K tr(eps) I + 2 G dev(eps)`` of engineering-shear strains ``(..., ncomp)``, with
+    ``K``, ``G`` [Pa] scalars or of the leading shape: the isotropic ``D`` without its matrices."""
+    K_, G_ = np.asarray(K, dtype=np.float64), np.asarray(G, dtype=np.float64)
+    stress: FloatArray = deviator(to_tensor(strain, model), model) * (2.0 * G_)[..., None]
+    stress[..., :_NORMAL] += (K_ * trace(strain, model))[..., None]
+    return stress
+
+
+def isotropic_strain(K: ArrayLike, G: ArrayLike, stress: ArrayLike, model: Model) -> FloatArray:
+    """``D⁻¹ sigma = dev(sigma) / (2 G) + tr(sigma) / (9 K) I`` (engineering shears), arguments as
+    :func:`isotropic_stress`: the isotropic compliance in closed form."""
+    K_, G_ = np.asarray(K, dtype=np.float64), np.asarray(G, dtype=np.float64)
+    strain: FloatArray = to_engineering(deviator(stress, model), model) / (2.0 * G_)[..., None]
+    strain[..., :_NORMAL] += (trace(stress, model) / (9.0 * K_))[..., None]
+    return strain
+
+
+def isotropic_plus_rank_one(
+    bulk: FloatArray, two_mu: FloatArray, c: FloatArray, unit: FloatArray, model: Model
+) -> FloatArray:
+    """``bulk 1⊗1 + two_mu P + c unit⊗unit`` per point ``(N, ncomp, ncomp)``, ``P`` the deviatoric
+    projector (the consistent tangents of the von Mises returns): the rank-one part is the one
+    array of that size, the isotropic part is added where it is nonzero, on the normal block and
+    the shear diagonal."""
+    N, n = unit.shape
+    tangent: FloatArray = (c[:, None] * unit)[:, :, None] * unit[:, None, :]
+    P = deviatoric_projector(model)
+    tangent[:, :_NORMAL, :_NORMAL] += bulk[:, None, None] + two_mu[:, None, None] * P[:_NORMAL, :_NORMAL]
+    shear_diagonal = tangent.reshape(N, n * n)[:, _NORMAL * (n + 1) :: n + 1]  # a view
+    shear_diagonal += two_mu[:, None] * P.diagonal()[_NORMAL:]
+    return tangent
+
+
 def to_matrix(v: ArrayLike, model: Model, *, engineering: bool = False) -> FloatArray:
     """Voigt vectors ``(N, ncomp)`` -> symmetric 3x3 tensors ``(N, 3, 3)``.
 
