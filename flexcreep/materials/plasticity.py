@@ -36,7 +36,9 @@ tried first; when it breaks the ordering the matching edge is taken, so faces, e
 is exact: in principal space ∂σ/∂σ_tr = I − 2G 𝐍 (2G 𝐍ᵀ𝐍 + H 𝟏𝟏ᵀ)⁻¹ 𝐍ᵀ, and the rotation of
 the principal axes adds 2G (σ_i − σ_j)/(σ_tr,i − σ_tr,j) on each shear pair (the derivative of
 an isotropic tensor function; its limit where two trial values coincide). Kinematic hardening
-is not offered with Tresca (refused). ``tresca_lode_form`` is the paper's Eq. 32 form,
+is not offered with Tresca (refused). The Tresca return runs as one compiled loop over the
+points (numba, :mod:`flexcreep.materials.compiled`: principal axes by Jacobi rotations, the
+face/edge Newton, the tangent and the rotation back). ``tresca_lode_form`` is the paper's Eq. 32 form,
 2√J2 cos θ with θ of Eq. 33 and J3 of Eq. 34, equal to σ1 − σ3 (tested).
 
 Creep and plasticity at one point (``creep_plastic_return``), in one local solve as

@@ -66,3 +66,24 @@ def test_von_mises_return_equals_the_per_point_reference(model):
         reference,
     ):
         assert np.abs(got - want).max() <= 1e-13 * np.abs(want).max(), name
+
+
+def test_compiled_principal_axes_equal_lapack_to_round_off():
+    """The Tresca kernel's principal stresses and axes (materials.compiled.principal, Jacobi
+    rotations) against LAPACK's eigh (numpy): random symmetric matrices, two equal principal
+    values (a rotated diag(a, a, b)), a hydrostatic state and one already diagonal. Reference:
+    np.linalg.eigh; tolerance 1e-14 of the largest |entry| for the values (descending), for
+    the residual |A V − V Λ| and for VᵀV − I."""
+    from flexcreep.materials.compiled import principal
+
+    rng = np.random.default_rng(7)
+    R = np.linalg.qr(rng.standard_normal((3, 3)))[0]
+    mats = [a + a.T for a in rng.standard_normal((20, 3, 3))]
+    mats += [R @ np.diag([2.0, 2.0, -1.0]) @ R.T, 3.0 * np.eye(3), np.diag([1.0, -2.0, 5.0])]
+    for A in mats:
+        values, axes = np.empty(3), np.empty((3, 3))
+        principal(A.copy(), values, axes)
+        scale = np.abs(A).max()
+        assert np.allclose(values, np.linalg.eigvalsh(A)[::-1], rtol=0.0, atol=1e-14 * scale)
+        assert np.allclose(A @ axes, axes * values, rtol=0.0, atol=1e-14 * scale)
+        assert np.allclose(axes.T @ axes, np.eye(3), rtol=0.0, atol=1e-14)
