@@ -3,8 +3,11 @@
 Reference: tests/references/demo_probes/NAME.npz, written by tests/references/demo_probes.py
 from the code as it was before the change (commit ea5853a, Newton to rtol 1e-12; a demo added
 since, hot_plastic_arm, from the commit that added it).
-Tolerance: every stored column to 1e-10 of its peak |value| (a vector component that is
-round-off, below 1e-6 of its vector's peak, to 1e-16 of that peak: column_scales). The
+Tolerance: every stored column to 1e-10 of its peak |value|; a vector component below 1e-2
+of its vector's peak (the axial tip displacement of a bending link, eigenvector round-off of
+its transverse modes: 6e-8 of the vector in spin_up) to 1e-12 of the vector's peak
+(column_scales). The stiffness's factorisation (LU, then MUMPS LDLᵀ) changes that round-off
+by 1.6e-13 of the vector's peak and the main columns by 2e-12 of theirs. The
 references were computed with dolfinx 0.5.2 (Debian 12); on another stack (Debian 13's
 0.9) every column is held to the cross-version tolerance of tests/project/test_cross_version.py,
 1e-8 of the peak of its vector.
@@ -53,7 +56,7 @@ def test_demo_probes_equal_the_stored_references(name, tmp_path):
     header, now = run_demo(name, tmp_path)
     assert now.shape[0] == data.shape[0], f"{name}: {now.shape[0]} rows, stored {data.shape[0]}"
     rename = RENAMED.get(name, {})
-    scales = column_scales(columns, data, floor=1e-6 if SAME_STACK else 1.0)
+    scales = column_scales(columns, data, floor=1e-2 if SAME_STACK else 1.0)
     for i, column in enumerate(columns):
         current = rename.get(column, column)
         assert current in header, f"{name}: stored column {column!r} is missing (now {header})"
