@@ -123,7 +123,7 @@ class SwingingLink:
         damping = (2.0 * rate) * self._G
         stiff = self.body.K + accel * (self._G + self._K_alpha) + (rate * rate) * (self._H + self._K_omega2)
         if self._gravity_stiffens:
-            stiff = stiff - sum(g * K for g, K in zip(g_body.tolist(), self._K_accel))
+            stiff = stiff - sum(float(g_body[c]) * K for c, K in enumerate(self._K_accel))
         load = accel * self._load_Z + (rate * rate) * self._load_ZZ - self._Ct @ g_body
         if self.eigenstrain_load is not None:
             load = load - self.eigenstrain_force(t)

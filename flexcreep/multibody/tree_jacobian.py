@@ -93,12 +93,18 @@ class _Jet:
 
     def __init__(self, n: int) -> None:
         m = 2 * n
-        self.A, self.dA = np.eye(3), np.zeros((3, 3, m))
-        self.omega, self.domega = np.zeros(3), np.zeros((3, m))
-        self.Jw, self.dJw = np.zeros((3, n)), np.zeros((3, n, m))
-        self.beta, self.dbeta = np.zeros(3), np.zeros((3, m))
-        self.Jv, self.dJv = np.zeros((3, n)), np.zeros((3, n, m))
-        self.bias, self.dbias = np.zeros(3), np.zeros((3, m))
+        self.A: FloatArray = np.eye(3)
+        self.dA: FloatArray = np.zeros((3, 3, m))
+        self.omega: FloatArray = np.zeros(3)
+        self.domega: FloatArray = np.zeros((3, m))
+        self.Jw: FloatArray = np.zeros((3, n))
+        self.dJw: FloatArray = np.zeros((3, n, m))
+        self.beta: FloatArray = np.zeros(3)
+        self.dbeta: FloatArray = np.zeros((3, m))
+        self.Jv: FloatArray = np.zeros((3, n))
+        self.dJv: FloatArray = np.zeros((3, n, m))
+        self.bias: FloatArray = np.zeros(3)
+        self.dbias: FloatArray = np.zeros((3, m))
 
 
 def tree_jacobians(
