@@ -19,7 +19,7 @@ class ProbeSeries:
         self._on_record = on_record
 
     def record(self, t: float, values) -> None:
-        self._rows.append([t, *map(float, values)])
+        self._rows.append([float(t), *map(float, values)])  # floats: repr of a numpy 2 scalar is np.float64(…)
         if self._on_record is not None:
             self._on_record(self)
 
