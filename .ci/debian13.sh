@@ -8,6 +8,9 @@ set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 CHROOT="${FLEXCREEP_TRIXIE_CHROOT:-/var/cache/flexcreep/chroot-trixie}"
 t0=$SECONDS
+# Open MPI's session folders left in the kept chroot's /tmp by earlier runs' killed mpiruns
+# (tests end some on purpose): a new mpirun whose pid matches one fails in prte_init ("Exists")
+if [ -d "$CHROOT/tmp" ]; then rm -rf "$CHROOT"/tmp/prterun.* "$CHROOT"/tmp/ompi.*; fi
 bash "$ROOT/.ci/chroot.sh" trixie "$CHROOT" --copy-repo /root/flexcreep -- '
     set -e
     cd /root/flexcreep
