@@ -51,25 +51,17 @@ def worker(divisions: tuple[int, ...], n_modes: int, out: Path) -> None:
     import numpy as np
     from mpi4py import MPI
 
+    from benchmarks.setup import STEEL as steel
+    from benchmarks.setup import phase_timer
     from flexcreep.fem.body import BodyModel, FlexibleBody
     from flexcreep.fem.mesh import LinkGeometry, MeshSpec, generated_counts, link_mesh
-    from flexcreep.materials.elastic import IsotropicElastic
 
     comm = MPI.COMM_WORLD
-    steel = IsotropicElastic(E=2.0e11, nu=0.29, density=7850.0)
     geometry = LinkGeometry("box", 1.0, 0.1, 0.04)
 
     def set_up(divisions, n_modes):
         seconds, cpu = {}, {}
-
-        def phase(name, work):
-            comm.barrier()
-            t0, c0 = time.perf_counter(), time.process_time()
-            result = work()
-            cpu[name] = comm.allreduce(time.process_time() - c0, op=MPI.MAX)
-            comm.barrier()
-            seconds[name] = time.perf_counter() - t0
-            return result
+        phase = phase_timer(comm, seconds, cpu)
 
         link = phase("mesh", lambda: link_mesh(geometry, MeshSpec(divisions=divisions), comm))
         body = phase("body", lambda: FlexibleBody(link, BodyModel(geometry, steel, degree=2), "arm"))

@@ -39,20 +39,28 @@ STEEL = IsotropicElastic(E=2.0e11, nu=0.29, density=7850.0)
 STATES = ("omega_z2", "alpha_z", "a_y")
 
 
+def phase_timer(comm, seconds: dict, cpu: dict):
+    """``phase(name, work)``: runs work() between barriers, records its wall seconds and the
+    slowest rank's CPU seconds under ``name``, returns its result."""
+
+    def phase(name, work):
+        comm.barrier()
+        t0, c0 = time.perf_counter(), time.process_time()
+        result = work()
+        cpu[name] = comm.allreduce(time.process_time() - c0, op=MPI.MAX)
+        comm.barrier()
+        seconds[name] = time.perf_counter() - t0
+        return result
+
+    return phase
+
+
 def set_up(divisions: tuple[int, ...], n_modes: int) -> dict:
     """Wall and CPU seconds of each set-up phase (the slowest rank's CPU), dofs, frequencies [Hz]."""
     kind = "box" if len(divisions) == 3 else "rectangle"
     geometry = LinkGeometry(kind, 1.0, 0.1, 0.04)
     seconds, cpu = {}, {}
-
-    def phase(name, work):
-        COMM.barrier()
-        t0, c0 = time.perf_counter(), time.process_time()
-        result = work()
-        cpu[name] = COMM.allreduce(time.process_time() - c0, op=MPI.MAX)
-        COMM.barrier()
-        seconds[name] = time.perf_counter() - t0
-        return result
+    phase = phase_timer(COMM, seconds, cpu)
 
     link = phase("mesh", lambda: link_mesh(geometry, MeshSpec(divisions=divisions), COMM))
     body = phase("body", lambda: FlexibleBody(link, BodyModel(geometry, STEEL, degree=2), "arm"))

@@ -245,12 +245,11 @@ class References:
         self.version = physics_version()
 
     def key(self, scene: Scene, overrides: tuple[str, ...]) -> str:
-        import dolfinx
-
+        from flexcreep.fem._compat import DOLFINX_VERSION
         from flexcreep.scene.schema import default_scene_path
 
         text = (_scene_path(scene) or default_scene_path()).read_text()
-        blob = json.dumps([text, [*overrides, *QUIET], dolfinx.__version__, np.__version__, self.version])
+        blob = json.dumps([text, [*overrides, *QUIET], DOLFINX_VERSION, np.__version__, self.version])
         return hashlib.sha256(blob.encode()).hexdigest()[:20]
 
     def get(self, scene: Scene, overrides: tuple[str, ...], say: Say) -> Row:
@@ -356,8 +355,9 @@ def _cpu() -> str:
 
 
 def machine() -> Row:
-    import dolfinx
     from petsc4py import PETSc
+
+    from flexcreep.fem._compat import DOLFINX_VERSION
 
     try:
         import numba
@@ -375,7 +375,7 @@ def machine() -> Row:
         "python": sys.version.split()[0],
         "flexcreep": rev or "unknown",
         "physics_version": physics_version(),
-        "dolfinx": dolfinx.__version__,
+        "dolfinx": DOLFINX_VERSION,
         "petsc": ".".join(map(str, PETSc.Sys.getVersion())),
         "numpy": np.__version__,
         "numba": numba_version,
